@@ -173,8 +173,10 @@ def reduce_command(source: Path | None, out: Path, vtk: bool = False, mesh_size_
             layout = Layout.infer(mesh)
             ui.update(tmesh, completed=1, info=f"{src.name}: {mesh.n_nodes} nodes")
             prov["source"] = src.name
-        tasks = {ph: ui.add_task(ph, total=2, info="") for ph in ("assembly", "factorisation", "eigen solve")}
-        phase_of = {"assemble": "assembly", "factorise": "factorisation", "eigen": "eigen solve"}
+        order = ["assembly", "factorisation", "eigen solve", "static modes + projection"]
+        tasks = {ph: ui.add_task(ph, total=2, info="") for ph in order}
+        phase_of = {"assemble": "assembly", "factorise": "factorisation", "eigen": "eigen solve",
+                    "attachment_modes": "static modes + projection", "projection": "static modes + projection"}
         state = {}
 
         def progress(ph, info):
@@ -189,7 +191,6 @@ def reduce_command(source: Path | None, out: Path, vtk: bool = False, mesh_size_
             ui.update(tasks[name], info=f"{body} " + ", ".join(f"{k}={v:.0f}" if isinstance(v, float) else f"{k}={v}"
                                                                 for k, v in info.items() if k != "body"))
             # an earlier phase of this body is done
-            order = ["assembly", "factorisation", "eigen solve"]
             for p in order[:order.index(name)]:
                 if state.get(p) == body:
                     ui.update(tasks[p], completed=min(2, ui.tasks[tasks[p]].completed + 1))

@@ -1,7 +1,7 @@
 """Vectorised isoparametric FE assembly of stiffness and consistent mass (Tet4, Tet10).
 
 No Python loop over elements: shape-function gradients are evaluated for a chunk of
-elements at all quadrature points at once (``einsum``) and scattered into a CSR matrix.
+elements at all quadrature points at once (batched ``matmul``) and scattered into a CSR matrix.
 
 Node order of the quadratic tetrahedron is the VTK / meshio order::
 
@@ -87,12 +87,35 @@ def shape_functions(n_nodes: int, xi: np.ndarray) -> tuple[np.ndarray, np.ndarra
     return N, dN
 
 
+def _jacobian(X: np.ndarray, dN: np.ndarray) -> np.ndarray:
+    """X (ne, nn, 3), dN (nq, nn, 3) -> J (ne, nq, 3, 3), J[k, j] = d x_j / d xi_k."""
+    return np.matmul(dN.transpose(0, 2, 1)[None], X[:, None])
+
+
+def _det3(J: np.ndarray) -> np.ndarray:
+    """Determinants of stacked 3x3 matrices (closed form; LAPACK per 3x3 is far slower)."""
+    return (J[..., 0, 0] * (J[..., 1, 1] * J[..., 2, 2] - J[..., 1, 2] * J[..., 2, 1])
+            - J[..., 0, 1] * (J[..., 1, 0] * J[..., 2, 2] - J[..., 1, 2] * J[..., 2, 0])
+            + J[..., 0, 2] * (J[..., 1, 0] * J[..., 2, 1] - J[..., 1, 1] * J[..., 2, 0]))
+
+
+def _inv3(J: np.ndarray, det: np.ndarray) -> np.ndarray:
+    """Inverses of stacked 3x3 matrices from the adjugate."""
+    A = np.empty_like(J)
+    for i in range(3):
+        i1, i2 = (i + 1) % 3, (i + 2) % 3
+        for j in range(3):
+            j1, j2 = (j + 1) % 3, (j + 2) % 3
+            A[..., j, i] = J[..., i1, j1] * J[..., i2, j2] - J[..., i1, j2] * J[..., i2, j1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return A / det[..., None, None]
+
+
 def _geometry(X: np.ndarray, dN: np.ndarray):
     """X (ne, nn, 3), dN (nq, nn, 3) -> detJ (ne, nq), dN/dx (ne, nq, nn, 3)."""
-    J = np.einsum("qak,eaj->eqkj", dN, X)          # J[k, j] = d x_j / d xi_k
-    detJ = np.linalg.det(J)
-    Jinv = np.linalg.inv(J)
-    G = np.einsum("qak,eqjk->eqaj", dN, Jinv)      # dN/dx = dN/dxi @ inv(J)^T
+    J = _jacobian(X, dN)
+    detJ = _det3(J)
+    G = np.matmul(dN[None], _inv3(J, detJ).transpose(0, 1, 3, 2))   # dN/dx = dN/dxi @ inv(J)^T
     return detJ, G
 
 
@@ -100,8 +123,7 @@ def element_volumes(nodes: np.ndarray, elems: np.ndarray) -> np.ndarray:
     nn = elems.shape[1]
     xi, w = quadrature(2)
     _, dN = shape_functions(nn, xi)
-    detJ, _ = _geometry(nodes[elems], dN)
-    return detJ @ w
+    return _det3(_jacobian(nodes[elems], dN)) @ w
 
 
 def check_orientation(nodes: np.ndarray, elems: np.ndarray) -> np.ndarray:
@@ -133,7 +155,7 @@ def straighten_invalid(nodes: np.ndarray, elems: np.ndarray) -> tuple[np.ndarray
             xi, _ = quadrature(deg)
             _, dN = shape_functions(10, xi)
             for s in range(0, len(elems), 50000):
-                detJ, _ = _geometry(nodes[elems[s:s + 50000]], dN)
+                detJ = _det3(_jacobian(nodes[elems[s:s + 50000]], dN))
                 bad[s:s + 50000] |= (detJ <= 0).any(axis=1)
         if not bad.any():
             break
@@ -145,52 +167,101 @@ def straighten_invalid(nodes: np.ndarray, elems: np.ndarray) -> tuple[np.ndarray
 
 
 # --------------------------------------------------------------------------- assembly
-def _csr_from_blocks(rows, cols, vals, n) -> sp.csr_matrix:
-    return sp.coo_matrix((vals.ravel(), (rows.ravel(), cols.ravel())), shape=(n, n)).tocsr()
+def node_pattern(elems: np.ndarray, n_nodes: int) -> sp.csr_matrix:
+    """Node-to-node adjacency (CSR, sorted, both triangles) of the element connectivity:
+    the block pattern shared by K (3x3 blocks) and the scalar mass matrix."""
+    ne, nn = elems.shape
+    rows = np.repeat(elems, nn, axis=1).ravel()
+    cols = np.tile(elems, (1, nn)).ravel()
+    A = sp.csr_matrix((np.ones(len(rows), np.int8), (rows, cols)), shape=(n_nodes, n_nodes))
+    A.sum_duplicates()          # sorted indices, one entry per node pair
+    return A
+
+
+def _pattern_keys(pattern: sp.csr_matrix) -> np.ndarray:
+    """Sorted int64 keys ``row * n + col`` of every pattern entry (CSR order is key order)."""
+    rows = np.repeat(np.arange(pattern.shape[0], dtype=np.int64), np.diff(pattern.indptr))
+    return rows * pattern.shape[1] + pattern.indices
+
+
+def _pattern_positions(keys: np.ndarray, n: int, elems: np.ndarray) -> np.ndarray:
+    """Flat position in the pattern of every element node pair (a, b), (ne * nn * nn,)."""
+    nn = elems.shape[1]
+    e64 = elems.astype(np.int64)
+    pair = (e64[:, :, None] * n + e64[:, None, :]).ravel()
+    return np.searchsorted(keys, pair)
+
+
+def _scatter(data: np.ndarray, pos: np.ndarray, vals: np.ndarray) -> None:
+    """data[pos] += vals with repeated positions; data (nnzb, k), vals (m, k).  One unbuffered
+    ``add.at`` on the flat arrays (numpy's fast path for a 1-D index)."""
+    k = data.shape[1]
+    idx = (pos[:, None] * k + np.arange(k)).ravel() if k > 1 else pos
+    np.add.at(data.reshape(-1), idx, vals.reshape(-1))
+
+
+def element_matrices(X: np.ndarray, material: Material = STEEL) -> tuple[np.ndarray, np.ndarray]:
+    """Element stiffness (ne, nn, 3, nn, 3) -- index (e, a, i, b, j): node a direction i by node
+    b direction j, exactly symmetric -- and scalar consistent mass (ne, nn, nn) of elements
+    with node coordinates X (ne, nn, 3); nn = 4 (Tet4) or 10 (Tet10)."""
+    ne, nn = X.shape[:2]
+    lam, mu = material.lame
+    xk, wk = quadrature(2 if nn == 10 else 1)
+    xm, wm = quadrature(5 if nn == 10 else 2)
+    _, dNk = shape_functions(nn, xk)
+    Nm, dNm = shape_functions(nn, xm)
+    detJ, G = _geometry(X, dNk)
+    if (detJ <= 0).any():
+        raise ValueError(f"mesh: {int((detJ <= 0).sum())} element quadrature points with non-positive Jacobian (inverted or degenerate tetrahedra)")
+    wG = G * (detJ * wk)[:, :, None, None]
+    # T1[e, a, i, b, j] = sum_q wG[e, q, a, i] G[e, q, b, j]  (one batched matmul per chunk)
+    T1 = np.matmul(wG.reshape(ne, len(wk), 3 * nn).transpose(0, 2, 1),
+                   G.reshape(ne, len(wk), 3 * nn)).reshape(ne, nn, 3, nn, 3)
+    S = np.einsum("eaibi->eab", T1)
+    Ke = lam * T1 + mu * T1.transpose(0, 1, 4, 3, 2) + mu * S[:, :, None, :, None] * np.eye(3)[None, None, :, None, :]
+    del T1
+    Ke = 0.5 * (Ke + Ke.transpose(0, 3, 4, 1, 2))            # exactly symmetric element matrices
+    detM, _ = _geometry(X, dNm)
+    me = material.rho * np.matmul(Nm.T[None] * (detM * wm)[:, None, :], Nm[None])
+    return Ke, me
 
 
 def assemble(nodes: np.ndarray, elems: np.ndarray, material: Material = STEEL,
              chunk: int = 20000, progress=None) -> tuple[sp.csr_matrix, sp.csr_matrix]:
     """Stiffness K and consistent mass M (CSR, 3 DOF per node) of a Tet4 / Tet10 mesh.
 
+    The node adjacency is built once; element matrices are summed straight into the
+    3x3-block values of that pattern (K) and into the scalar mass pattern (M = m (x) I3),
+    chunk by chunk -- no triplet list of the whole mesh and no repeated sparse additions
+    (paper-scale meshes: memory stays at about the size of the result).
     ``progress(done, total)`` is called after each chunk if given.
     """
     nodes = np.asarray(nodes, float)
     elems = np.asarray(elems)
     ne, nn = elems.shape
     n_nodes = len(nodes)
-    ndof = 3 * n_nodes
-    lam, mu = material.lame
-    xk, wk = quadrature(2 if nn == 10 else 1)
-    xm, wm = quadrature(5 if nn == 10 else 2)
-    _, dNk = shape_functions(nn, xk)
-    Nm, dNm = shape_functions(nn, xm)
-    eye3 = np.eye(3)
-    K = sp.csr_matrix((ndof, ndof))
-    m = sp.csr_matrix((n_nodes, n_nodes))
-    idx_dof = (3 * elems[:, :, None] + np.arange(3)).reshape(ne, 3 * nn)
+    pattern = node_pattern(elems, n_nodes)
+    keys = _pattern_keys(pattern)
+    nnzb = pattern.nnz
+    kdata = np.zeros((nnzb, 9))
+    mdata = np.zeros((nnzb, 1))
     for s in range(0, ne, chunk):
         e = slice(s, min(s + chunk, ne))
-        X = nodes[elems[e]]
-        detJ, G = _geometry(X, dNk)
-        if (detJ <= 0).any():
-            raise ValueError(f"mesh: {int((detJ <= 0).sum())} element quadrature points with non-positive Jacobian (inverted or degenerate tetrahedra)")
-        wG = G * (detJ * wk)[:, :, None, None]
-        T1 = np.einsum("eqai,eqbj->eaibj", wG, G)
-        S = np.einsum("eqak,eqbk->eab", wG, G)
-        Ke = lam * T1 + mu * T1.transpose(0, 1, 4, 3, 2) + mu * S[:, :, None, :, None] * eye3[None, None, :, None, :]
-        Ke = Ke.reshape(-1, 3 * nn, 3 * nn)
-        d = idx_dof[e]
-        K = K + _csr_from_blocks(np.repeat(d, 3 * nn, axis=1), np.tile(d, (1, 3 * nn)), Ke, ndof)
-        del T1, Ke
-        detM, _ = _geometry(X, dNm)
-        me = material.rho * np.einsum("eq,qa,qb->eab", detM * wm, Nm, Nm)
-        c = elems[e]
-        m = m + _csr_from_blocks(np.repeat(c, nn, axis=1), np.tile(c, (1, nn)), me, n_nodes)
+        Ke, me = element_matrices(nodes[elems[e]], material)
+        pos = _pattern_positions(keys, n_nodes, elems[e])
+        _scatter(kdata, pos, Ke.transpose(0, 1, 3, 2, 4).reshape(-1, 9))   # (e, a, b, i, j) blocks
+        del Ke
+        _scatter(mdata, pos, me.reshape(-1, 1))
         if progress is not None:
             progress(min(s + chunk, ne), ne)
+    del keys
+    K = sp.bsr_matrix((kdata.reshape(nnzb, 3, 3), pattern.indices, pattern.indptr),
+                      shape=(3 * n_nodes, 3 * n_nodes)).tocsr()
+    del kdata
+    m = sp.csr_matrix((mdata[:, 0], pattern.indices, pattern.indptr), shape=(n_nodes, n_nodes))
     M = sp.kron(m, sp.identity(3, format="csr"), format="csr")
-    K = ((K + K.T) * 0.5).tocsr()
+    K.sort_indices()
+    M.sort_indices()
     return K, M
 
 

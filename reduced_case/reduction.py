@@ -22,7 +22,7 @@ import scipy.sparse as sp
 from mbs.units import ConfigError
 
 from . import fe
-from .solvers import SPDSolver, lowest_modes, SingularStiffness
+from .solvers import SPDSolver, SingularStiffness, _blas_threads, lowest_modes, parallel
 
 DOF_SUFFIX = ("X", "Y", "Z", "RX", "RY", "RZ")
 
@@ -133,6 +133,12 @@ class ReducedBody:
                    **fnd)
 
 
+class Matrices(list):
+    """``[K, M]`` handed over to :func:`craig_bampton` in place of ``K, M`` (with ``M=None``):
+    the list is emptied once the matrices are partitioned, so the full matrices are freed
+    before the factorisation (paper-scale meshes: ~2 GB of the outer shell)."""
+
+
 def craig_bampton(*args, **kw):
     """Reduce one body (see :func:`_craig_bampton`).
 
@@ -164,6 +170,8 @@ def _craig_bampton(K: sp.csr_matrix, M: sp.csr_matrix, nodes: np.ndarray, master
     """
     t0 = time.perf_counter()
     tm = {}
+    if isinstance(K, Matrices):
+        K, M = K.pop(0), K.pop(0)
     ndof = K.shape[0]
     is_dep = np.zeros(ndof, bool)
     fixed_dofs = (3 * np.asarray(fixed_nodes, np.int64)[:, None] + np.arange(3)).ravel()
@@ -179,17 +187,28 @@ def _craig_bampton(K: sp.csr_matrix, M: sp.csr_matrix, nodes: np.ndarray, master
     nb = 6 * len(masters)
     if nb == 0 and len(fixed_dofs) == 0:
         raise SingularStiffness(f"{name}: singular stiffness -- no fixed DOFs and no masters, the body is free")
-    Kc, Mc = K.tocsc(), M.tocsc()
-    K_ii = K[interior][:, interior].tocsr()
-    M_ii = M[interior][:, interior].tocsr()
+    K_i, M_i = K[interior], M[interior]
+    K_ii = K_i[:, interior].tocsr()
+    M_ii = M_i[:, interior].tocsr()
     if nb:
         sl = np.concatenate([s for s, _ in slave_maps])
         R = sp.block_diag([sp.csr_matrix(r) for _, r in slave_maps], format="csr")
-        K_is = K[interior][:, sl] @ R
-        M_is = M[interior][:, sl] @ R
+        K_is = (K_i[:, sl] @ R).toarray()
+        M_is = (M_i[:, sl] @ R).toarray()
         K_ss = (R.T @ (K[sl][:, sl] @ R)).toarray()
         M_ss = (R.T @ (M[sl][:, sl] @ R)).toarray()
-        K_is, M_is = K_is.toarray(), M_is.toarray()
+    del K_i, M_i
+    # the rows the foundation-force and inertia recovery need, taken now so that K and M
+    # can go before the factorisation
+    support_rows = (_direction_sum(K, fixed_dofs, -1.0), _direction_sum(M, fixed_dofs, -1.0)) if len(fixed_dofs) else None
+    inertia_rows = _direction_sum(M, None, 1.0)
+    if full_matrices:
+        if nb:
+            Kf = sp.bmat([[sp.csr_matrix(K_ss), sp.csr_matrix(K_is).T], [sp.csr_matrix(K_is), K_ii]], format="csr")
+            Mf = sp.bmat([[sp.csr_matrix(M_ss), sp.csr_matrix(M_is).T], [sp.csr_matrix(M_is), M_ii]], format="csr")
+        else:
+            Kf, Mf = K_ii, M_ii
+    del K, M
     tm["partition"] = time.perf_counter() - t0
     if progress:
         progress("factorise", dict(n=len(interior)))
@@ -220,75 +239,110 @@ def _craig_bampton(K: sp.csr_matrix, M: sp.csr_matrix, nodes: np.ndarray, master
     else:
         Y = np.zeros((len(interior), 0))
     tm["inertia_modes"] = time.perf_counter() - t
+    if progress and W is not None and attachment:
+        progress("attachment_modes", dict(n=W.shape[0]))
     t = time.perf_counter()
     Wi = W[:, interior] if W is not None else None
     if W is not None and attachment:
-        WT = Wi.T.toarray()
-        G = solver.solve(WT)
-        G -= Phi @ ((Phi.T @ WT) / lam[:, None])
-        # scale columns to unit stiffness-norm-ish magnitude for conditioning
-        G /= np.linalg.norm(G, axis=0, keepdims=True) + 1e-300
+        # one column block at a time: the dense seat loads, their solves and PARDISO's
+        # Fortran copies never exist for all seats at once (paper-scale meshes)
+        WT = Wi.T.tocsc()
+        G = np.empty((len(interior), WT.shape[1]))
+        for s in range(0, WT.shape[1], _COLUMN_BLOCK):
+            c = slice(s, min(s + _COLUMN_BLOCK, WT.shape[1]))
+            Wc = WT[:, c].toarray()
+            Gc = solver.solve(Wc)
+            Gc -= Phi @ ((Phi.T @ Wc) / lam[:, None])
+            # scale columns to unit norm for conditioning
+            G[:, c] = Gc / (np.linalg.norm(Gc, axis=0, keepdims=True) + 1e-300)
+        del WT, Wc, Gc
     else:
         G = np.zeros((len(interior), 0))
     tm["attachment_modes"] = time.perf_counter() - t
     solver.free()
+    if progress:
+        progress("projection", dict(n_basis=Psi.shape[1] + Phi.shape[1] + Y.shape[1] + G.shape[1]))
     t = time.perf_counter()
-    V = np.hstack([Psi, Phi, Y, G])
-    KV = K_ii @ V
-    MV = M_ii @ V
-    Kr = V.T @ KV
-    Mr = V.T @ MV
+    V = [Psi, Phi, Y, G]                  # the interior basis, kept as blocks (no stacked copy)
+    Kr = _gram(parallel(K_ii), V)
+    Mr = _gram(parallel(M_ii), V)
     if nb:
-        Kr[:nb] += K_is.T @ V
-        Kr[:, :nb] += V.T @ K_is
+        KisV = np.hstack([K_is.T @ B for B in V])
+        MisV = np.hstack([M_is.T @ B for B in V])
+        Kr[:nb] += KisV
+        Kr[:, :nb] += KisV.T
         Kr[:nb, :nb] += K_ss
-        Mr[:nb] += M_is.T @ V
-        Mr[:, :nb] += V.T @ M_is
+        Mr[:nb] += MisV
+        Mr[:, :nb] += MisV.T
         Mr[:nb, :nb] += M_ss
     Kr = 0.5 * (Kr + Kr.T)
     Mr = 0.5 * (Mr + Mr.T)
-    S = (Wi @ V) if Wi is not None else np.zeros((0, V.shape[1]))
+    S = np.hstack([Wi @ B for B in V]) if Wi is not None else np.zeros((0, sum(B.shape[1] for B in V)))
     FK = FM = None
-    if len(fixed_dofs):
-        FK, FM = _support_force_rows(K, M, fixed_dofs, interior, V, slave_maps)
-    inertia = _direction_sum_rows(M, np.arange(ndof), interior, V, slave_maps, sign=1.0)
+    if support_rows is not None:      # force ON the supports in global X, Y, Z (see docstring)
+        FK, FM = (_rows_times_basis(d, interior, V, slave_maps) for d in support_rows)
+    inertia = _rows_times_basis(inertia_rows, interior, V, slave_maps)
+    n_phi, n_y, n_g = Phi.shape[1], Y.shape[1], G.shape[1]
+    V = np.hstack(V) if keep_basis else None
+    del Psi, Phi, Y, G
     tm["projection"] = time.perf_counter() - t
     tm["total"] = time.perf_counter() - t0
-    rb = ReducedBody(M=Mr, K=Kr, S=np.asarray(S), n_master_dof=nb, n_modes=Phi.shape[1] + Y.shape[1], n_attach=G.shape[1],
+    rb = ReducedBody(M=Mr, K=Kr, S=np.asarray(S), n_master_dof=nb, n_modes=n_phi + n_y, n_attach=n_g,
                      mode_freqs_Hz=freqs, master_names=tuple(m.name for m in masters),
                      master_xyz=np.array([m.xyz for m in masters]).reshape(-1, 3), timings=tm,
-                     basis=V if keep_basis else None, interior=interior if keep_basis else None,
+                     basis=V, interior=interior if keep_basis else None,
                      slave_maps=slave_maps if keep_basis else None, foundation_K=FK, foundation_M=FM, inertia=inertia)
     if full_matrices:
-        if nb:
-            Kf = sp.bmat([[sp.csr_matrix(K_ss), sp.csr_matrix(K_is).T], [sp.csr_matrix(K_is), K_ii]], format="csr")
-            Mf = sp.bmat([[sp.csr_matrix(M_ss), sp.csr_matrix(M_is).T], [sp.csr_matrix(M_is), M_ii]], format="csr")
-        else:
-            Kf, Mf = K_ii, M_ii
         return rb, (Kf, Mf)
     return rb
 
 
-def _direction_sum_rows(A, rows, interior, V, slave_maps, sign=1.0) -> np.ndarray:
-    """(3, n): ``sign`` x the sum over the DOFs ``rows`` of each global direction of A u, with
-    u = V q on the interior and R q_master on the bore slaves (zero on the fixed DOFs)."""
-    rows = np.asarray(rows, np.int64)
+_COLUMN_BLOCK = 64   # columns of a dense interior block handled at once (memory at paper scale)
+
+
+def _gram(A, V: list[np.ndarray]) -> np.ndarray:
+    """V^T A V for a symmetric A and a basis given as column blocks, computed
+    ``_COLUMN_BLOCK`` columns at a time (never forms A V for the whole basis)."""
+    sizes = [B.shape[1] for B in V]
+    off = np.concatenate([[0], np.cumsum(sizes)])
+    out = np.empty((off[-1], off[-1]))
+    for j, Bj in enumerate(V):
+        for s in range(0, sizes[j], _COLUMN_BLOCK):
+            c = slice(s, min(s + _COLUMN_BLOCK, sizes[j]))
+            AB = A @ Bj[:, c]
+            cols = slice(off[j] + c.start, off[j] + c.stop)
+            with _blas_threads():     # no PARDISO call runs meanwhile
+                for i, Bi in enumerate(V[:j + 1]):          # upper block triangle; A is symmetric
+                    out[off[i]:off[i + 1], cols] = Bi.T @ AB
+    for j in range(len(V)):
+        for i in range(j + 1, len(V)):
+            out[off[i]:off[i + 1], off[j]:off[j + 1]] = out[off[j]:off[j + 1], off[i]:off[i + 1]].T
+    return out
+
+
+def _direction_sum(A, rows, sign=1.0) -> sp.csc_matrix:
+    """(3, n_dof): ``sign`` x the sum over the DOFs ``rows`` (None: all) of each global
+    direction of the rows of A (DOF 3 i + d is direction d of node i)."""
+    A = sp.csr_matrix(A)
+    sub = A if rows is None else A[np.asarray(rows, np.int64)]
+    rows = np.arange(A.shape[0]) if rows is None else np.asarray(rows, np.int64)
     D = sp.csr_matrix((np.full(len(rows), sign), (rows % 3, np.arange(len(rows)))), shape=(3, len(rows)))
-    dA = (D @ sp.csr_matrix(A)[rows]).tocsc()                # (3, n_dof)
-    F = np.asarray(dA[:, interior] @ V)
+    return (D @ sub).tocsc()
+
+
+def _rows_times_basis(dA, interior, V, slave_maps) -> np.ndarray:
+    """(3, n): dA u with u = V q on the interior (V given as column blocks) and R q_master on
+    the bore slaves (zero on the fixed DOFs)."""
+    dAi = dA[:, interior]
+    F = np.hstack([np.asarray(dAi @ B) for B in V])
     for i, (sd, R) in enumerate(slave_maps):
         F[:, 6 * i:6 * i + 6] += dA[:, sd] @ R
     return F
 
 
-def _support_force_rows(K, M, fixed_dofs, interior, V, slave_maps) -> tuple[np.ndarray, np.ndarray]:
-    """(3, n) rows F_K, F_M: force ON the supports in global X, Y, Z from the reduced coordinates.
-
-    The support reaction on the body at the fixed DOFs f is r_f = K_fa u_a + M_fa u_a'' (u_f = 0,
-    no load applied at f); the force on the supports is -r_f, summed per direction (DOF 3 i + d
-    is direction d of node i)."""
-    return (_direction_sum_rows(K, fixed_dofs, interior, V, slave_maps, sign=-1.0),
-            _direction_sum_rows(M, fixed_dofs, interior, V, slave_maps, sign=-1.0))
+# The support reaction on the body at the fixed DOFs f is r_f = K_fa u_a + M_fa u_a'' (u_f = 0,
+# no load applied at f); the force on the supports is -r_f, summed per direction: hence the
+# sign -1 of the support rows in _craig_bampton.
 
 
 def expand(rb: ReducedBody, q: np.ndarray, n_dof: int) -> np.ndarray:

@@ -72,7 +72,7 @@ class SPDSolver:
         self._pt = np.zeros(64, np.int64)
         ip = np.zeros(64, np.int32)
         ip[0] = 1    # not default
-        ip[1] = 2    # METIS nested dissection
+        ip[1] = 3    # METIS nested dissection, OpenMP-parallel (analysis 17 s -> 10 s at 0.94 M DOF)
         ip[7] = 0    # no iterative refinement
         ip[9] = 13
         ip[17] = -1  # report nnz(L)
@@ -142,6 +142,47 @@ class SPDSolver:
             raise SingularStiffness(f"{self.name}: singular stiffness matrix (solve error {err:.1e}) -- the body is not fully constrained (fix feet / masters)")
 
 
+class ParallelSparse:
+    """A CSR matrix seen as row blocks, one per core, so that ``A @ X`` runs the blocks in
+    threads: scipy's sparse kernels release the GIL (measured 1.8x on 2 cores for a
+    64-column block of a 1e6-DOF stiffness).  The blocks are views of ``A`` (no copy)."""
+
+    _pool = None
+
+    def __init__(self, A: sp.spmatrix, n_threads: int | None = None):
+        A = sp.csr_matrix(A)
+        self.A = A
+        self.shape = A.shape
+        n = max(1, n_threads or os.cpu_count() or 1)
+        # split rows so that every block holds about the same number of nonzeros
+        cuts = np.searchsorted(A.indptr, np.linspace(0, A.nnz, n + 1)).clip(0, A.shape[0])
+        cuts[0], cuts[-1] = 0, A.shape[0]
+        self.rows = [(int(a), int(b)) for a, b in zip(cuts[:-1], cuts[1:]) if b > a]
+        self.parts = [sp.csr_matrix((A.data[A.indptr[a]:A.indptr[b]], A.indices[A.indptr[a]:A.indptr[b]],
+                                     A.indptr[a:b + 1] - A.indptr[a]), shape=(b - a, A.shape[1]), copy=False)
+                      for a, b in self.rows]
+
+    def __matmul__(self, X):
+        X = np.asarray(X)
+        if len(self.parts) == 1 or X.size < 20000:
+            return self.A @ X
+        out = np.empty((self.shape[0],) + X.shape[1:], np.result_type(self.A.dtype, X.dtype))
+        if ParallelSparse._pool is None:
+            from concurrent.futures import ThreadPoolExecutor
+            ParallelSparse._pool = ThreadPoolExecutor(max(2, os.cpu_count() or 2), thread_name_prefix="spmm")
+
+        def run(i):
+            a, b = self.rows[i]
+            out[a:b] = self.parts[i] @ X
+
+        list(ParallelSparse._pool.map(run, range(len(self.parts))))
+        return out
+
+
+def parallel(A) -> "ParallelSparse":
+    return A if isinstance(A, ParallelSparse) else ParallelSparse(A)
+
+
 def _blas_threads(n: int | None = None):
     """Context with ``n`` BLAS threads (default: all cores) for the dense Gram-Schmidt and
     Rayleigh-Ritz GEMMs, which dominate the eigen solve; PARDISO solves run between them,
@@ -207,7 +248,8 @@ def lowest_modes(K: sp.spmatrix, M: sp.spmatrix, solver: SPDSolver, f_max: float
     lam_max = (2 * np.pi * f_max) ** 2
     if os.environ.get("REDUCED_CASE_EIGEN") == "arpack":
         return _arpack_modes(K, M, solver, f_max)
-    p = min(block or 64, n // 4 + 1)
+    p = min(block or (32 if n > 300_000 else 64), n // 4 + 1)
+    K, M = parallel(K), parallel(M)
     rng = np.random.default_rng(12345)
     basis = _Basis(n, p)
     with _blas_threads():
@@ -220,9 +262,10 @@ def lowest_modes(K: sp.spmatrix, M: sp.spmatrix, solver: SPDSolver, f_max: float
             X, MX = _m_orth(X, M, basis)
             KX = K @ X
             C = basis.view.T @ KX
-            Kr = np.block([[Kr, C], [C.T, X.T @ KX]])
+            D = X.T @ KX
+            Kr = np.block([[Kr, C], [C.T, 0.5 * (D + D.T)]])
             basis.append(X)
-            w2, Y = np.linalg.eigh(0.5 * (Kr + Kr.T))
+            w2 = np.linalg.eigvalsh(Kr)           # values only while iterating (vectors once, below)
         m_tot = Kr.shape[0]
         nw = int(np.sum(w2 <= lam_max))
         # stop when every wanted value and the first one above the cutoff moved by < tol
@@ -234,6 +277,7 @@ def lowest_modes(K: sp.spmatrix, M: sp.spmatrix, solver: SPDSolver, f_max: float
         if (m > nw and change.max() < tol) or m_tot + p > min(max_vectors, n):   # nw = 0: no mode below the cutoff
             break
     with _blas_threads():
+        w2, Y = np.linalg.eigh(Kr)
         Phi = basis.view @ Y[:, :nw]
     f = np.sqrt(np.abs(w2[:nw])) / (2 * np.pi)
     return f, Phi

@@ -56,7 +56,7 @@ import scipy.sparse as sp
 from mbs.units import ConfigError, to_si
 
 from . import fe
-from .reduction import DOF_SUFFIX, Master, ReducedBody, craig_bampton, seat_functionals
+from .reduction import DOF_SUFFIX, Master, Matrices, ReducedBody, craig_bampton, seat_functionals
 from .superelement import CaseSuperelement
 
 F_ENCASED_MESH = 538.3      # Hz, encased-stage mesh frequency f2
@@ -327,12 +327,13 @@ class TwinLayerCase:
             if progress:
                 progress("assemble", dict(body=bname, n_nodes=sub.n_nodes))
             t = time.perf_counter()
-            K, M = fe.assemble(sub.nodes, sub.volumes[bname], material)
+            KM = Matrices(fe.assemble(sub.nodes, sub.volumes[bname], material))   # craig_bampton frees them
+            n_dof = KM[0].shape[0]
             tm[f"{bname}.assemble"] = time.perf_counter() - t
             seat_group, radius = ("seat_inner", layout.seat_radius_inner) if bname == "inner" else ("seat_outer", layout.seat_radius_outer)
             if seat_group not in sub.surfaces:
                 raise ConfigError(f"mesh: missing group {seat_group!r} on volume {bname!r}")
-            W = seat_functionals(sub.nodes, sub.surfaces[seat_group], layout.seats(), radius, layout.patch_radius, K.shape[0])
+            W = seat_functionals(sub.nodes, sub.surfaces[seat_group], layout.seats(), radius, layout.patch_radius, n_dof)
             if bname == "inner":
                 masters = [Master(n, layout.master_xyz[i], sub.group_nodes(f"bore_{n}")) for i, n in enumerate(layout.master_names)]
                 fixed = np.zeros(0, np.int64)
@@ -345,13 +346,12 @@ class TwinLayerCase:
                 if W[:, fixed_dofs].nnz:
                     raise ConfigError("mesh: the 'seat_outer' isolator patches touch the fixed 'bolt_holes' nodes "
                                       "(their force would bypass the foundation-force recovery)")
-            rb = craig_bampton(K, M, sub.nodes, masters, fixed, level1_factor * cutoff_Hz, W=W, attachment=True,
+            rb = craig_bampton(KM, None, sub.nodes, masters, fixed, level1_factor * cutoff_Hz, W=W, attachment=True,
                                name=f"{bname} shell", keep_basis=keep_basis,
                                progress=(lambda ph, info, b=bname: progress(ph, dict(info, body=b))) if progress else None)
             for k, v in rb.timings.items():
                 tm[f"{bname}.{k}"] = v
             bodies[bname] = rb
-            del K, M
         prov = dict(provenance or {})
         prov.update(dict(cutoff_Hz=cutoff_Hz, level1_cutoff_Hz=level1_factor * cutoff_Hz, material=vars(material) if hasattr(material, "__dict__") else dict(E=material.E, nu=material.nu, rho=material.rho),
                          n_nodes=int(mesh.n_nodes), order=mesh.order, timings=tm,

@@ -116,3 +116,26 @@ def test_inverted_elements_are_flipped():
     assert (fe.element_volumes(nodes, fixed) > 0).all()
     with pytest.raises(ValueError, match="Jacobian"):
         fe.assemble(nodes, bad)
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_pattern_assembly_equals_triplet_sum(order):
+    """The pattern-based scatter (node adjacency built once, values summed into its 3x3 blocks,
+    small chunks so that elements of one node pair fall into different chunks) equals the plain
+    triplet sum of the same element matrices on a randomly renumbered mesh."""
+    nodes, el = _box(order, n=(3, 2, 2), perturb=0.2)
+    perm = np.random.default_rng(3).permutation(len(nodes))      # scatter must not rely on node order
+    inv = np.argsort(perm)
+    nodes, el = nodes[perm], inv[el]
+    K, M = fe.assemble(nodes, el, chunk=7)
+    Ke, me = fe.element_matrices(nodes[el])
+    nn = el.shape[1]
+    dof = (3 * el[:, :, None] + np.arange(3)).reshape(len(el), 3 * nn)
+    rows, cols = np.repeat(dof, 3 * nn, axis=1).ravel(), np.tile(dof, (1, 3 * nn)).ravel()
+    K_ref = sp.coo_matrix((Ke.reshape(-1), (rows, cols)), shape=K.shape).tocsr()
+    m_ref = sp.coo_matrix((me.ravel(), (np.repeat(el, nn, axis=1).ravel(), np.tile(el, (1, nn)).ravel())),
+                          shape=(len(nodes),) * 2)
+    M_ref = sp.kron(m_ref, sp.identity(3)).tocsr()
+    assert abs(K - K_ref).max() <= 1e-12 * abs(K_ref).max()
+    assert abs(M - M_ref).max() <= 1e-12 * abs(M_ref).max()
+    assert abs(K - K.T).max() == 0.0                              # exactly symmetric, no K + K^T pass

@@ -1,15 +1,28 @@
 """Benchmark of the reduced-case pipeline (not a test; run by hand).
 
     python tests/benchmarks/bench_reduce.py                   # default coarse mesh, geometry -> file
-    python tests/benchmarks/bench_reduce.py --paper           # paper-scale Tet10 (>= 800k nodes), ~15-20 GB
-    python tests/benchmarks/bench_reduce.py --paper --mesh-size 0.03 --cutoff 800
+    python tests/benchmarks/bench_reduce.py --paper           # paper-scale Tet10 (>= 800k nodes, h = 15 mm), two-level
+    python tests/benchmarks/bench_reduce.py --paper --direct  # same mesh, single-level CB of the whole case (> 20 GB)
+    python tests/benchmarks/bench_reduce.py --paper --mesh-size 0.03 --cutoff 800 [--mesh FILE.msh]
     python tests/benchmarks/bench_reduce.py --level2 [--repeat 20]   # with_isolators on the cached default case
 
 Default: builds the geometry and the coarse Tet10 mesh, reduces both shells (two-level,
 no cache), assembles 18 isolators and writes the reduced-case file.  ``--paper``: meshes
-the same geometry finely and reduces the whole case directly (single-level Craig-Bampton
-with the 18 isolators, as in the paper), printing nodes, DOFs, each phase's time and the
-peak memory.  ``--level2``: median and minimum time of ``TwinLayerCase.with_isolators`` on the
+the same geometry finely (853k nodes at the default 15 mm; the paper's model has 829k) and runs
+the same two-level pipeline as ``gearbox reduce`` (both shells reduced with all 102 candidate
+seats as interfaces, then 18 isolators assembled), printing nodes, DOFs, each phase's time and
+the peak memory; the cutoff defaults to 800 Hz there (see the printed note).  ``--direct``:
+single-level Craig-Bampton of the whole case with the 18 isolators, as in the paper.
+
+Measured here (2 cores, 24 GiB; 2026-12-12):
+  default, cold (geometry -> file): 36.8 s, peak 1.4 GB (48.9 s before the pattern assembly and
+    the blockwise projection); eigen solves 20.6 s of it (234 + 141 level-1 modes).
+  paper scale, h = 15 mm, 853,425 nodes, 485,432 Tet10: mesh 21 s, read 4 s; inner shell
+    (940,884 interior DOF) 195 s -- assembly 15, factor 34 (PARDISO nnz(L) 6.7e8, ~7 GB), constraint
+    + eigen + inertia 54, 306 seat attachment modes 33, projection 39; peak 13.0 GB.  Outer shell
+    (1,600,233 DOF): assembly 31 s, factor 135 s, then RSS passed 20.5 GB in its eigen solve and the
+    run was stopped.  Targets (<= 5 min, <= 14 GB) are NOT met: the two shells' PARDISO factors
+    alone take ~170 s and the outer's ~13 GB.  ``--level2``: median and minimum time of ``TwinLayerCase.with_isolators`` on the
 cached default shells over isolator counts 3..18 and several stiffnesses (each count's shell
 diagonalisation is cached after its first call; the first calls are reported apart), against
 the plain dense reference route (``route="reference"``), and the superelement sizes.
@@ -80,6 +93,8 @@ def main(argv=None) -> int:
     ap.add_argument("--level2", action="store_true", help="time with_isolators on the cached default case")
     ap.add_argument("--repeat", type=int, default=20)
     ap.add_argument("--paper", action="store_true")
+    ap.add_argument("--direct", action="store_true", help="single-level CB of the whole case (with --paper)")
+    ap.add_argument("--mesh", type=Path, default=None, help="reuse a .msh written by an earlier run (skips meshing)")
     ap.add_argument("--mesh-size", type=float, default=None)
     ap.add_argument("--cutoff", type=float, default=None, help="Hz")
     ap.add_argument("--out", type=Path, default=Path(tempfile.gettempdir()) / "bench_reduce")
@@ -94,14 +109,14 @@ def main(argv=None) -> int:
 
     g = default_geometry()
     layout = Layout.from_geometry(g)
-    h = a.mesh_size or (0.028 if a.paper else DEFAULT_MESH_SIZE)
+    h = a.mesh_size or (0.015 if a.paper else DEFAULT_MESH_SIZE)
     fc = a.cutoff or (800.0 if a.paper else DEFAULT_CUTOFF_HZ)
     a.out.mkdir(parents=True, exist_ok=True)
     T = {}
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory() as td:
         t = time.perf_counter()
-        msh = build_mesh(g, h, Path(td) / "case.msh")
+        msh = a.mesh or build_mesh(g, h, Path(td) / "case.msh")
         T["mesh"] = time.perf_counter() - t
         t = time.perf_counter()
         mesh = read_mesh(msh)
@@ -111,10 +126,14 @@ def main(argv=None) -> int:
           f"(mesh {T['mesh']:.1f} s, read {T['read']:.1f} s, peak {peak_gb():.2f} GB)", flush=True)
     if a.paper and mesh.n_nodes < 800_000:
         print(f"warning: {mesh.n_nodes} nodes < 800k; use a smaller --mesh-size", flush=True)
-    if not a.paper:
+    if a.paper:
+        print(f"cutoff {fc:.0f} Hz (level-1 shells {1.25 * fc:.0f} Hz): the paper-scale run keeps about the 30 modes of the "
+              f"paper-scale prototype; the default {DEFAULT_CUTOFF_HZ:.0f} Hz would need ~250 modes per shell", flush=True)
+    if not (a.paper and a.direct):
         t = time.perf_counter()
         case = TwinLayerCase.from_mesh(mesh, layout, cutoff_Hz=fc,
-                                       progress=lambda ph, info: print(f"  {ph} {info} t={time.perf_counter() - t0:.1f}s", flush=True))
+                                       progress=lambda ph, info: print(f"  {ph} {info} t={time.perf_counter() - t0:.1f}s "
+                                                                       f"peak={peak_gb():.2f} GB", flush=True))
         T["level1"] = time.perf_counter() - t
         t = time.perf_counter()
         se = case.with_isolators(18)
