@@ -97,3 +97,25 @@ class Lines:
             # Re(a·e^{iωt}) = Re a·cos − Im a·sin: two real products instead of one complex one
             out[..., s0:s0 + chunk] = ar @ np.cos(arg) - ai @ np.sin(arg)
         return out
+
+
+class Phasors:
+    """cos/sin tables of one set of line frequencies on one time grid: every evaluation of
+    amplitudes on those lines is then two matrix products, no trigonometry (post-processing
+    projects the same spectrum several times: bearings, supports, meshes, foundation)."""
+
+    def __init__(self, freqs: np.ndarray, t: np.ndarray):
+        arg = 2 * np.pi * np.outer(freqs, np.asarray(t, float))
+        self.freqs = freqs
+        self.cos, self.sin = np.cos(arg), np.sin(arg)
+
+    @staticmethod
+    def nbytes(n_lines: int, n_times: int) -> int:
+        return 16 * n_lines * n_times
+
+    def evaluate(self, amps: np.ndarray) -> np.ndarray:
+        """Time signal (T,) or (r, T) of amplitudes (L,) or (L, r) on these lines."""
+        if amps.ndim == 1:
+            return amps.real @ self.cos - amps.imag @ self.sin
+        return amps.real.T @ self.cos - amps.imag.T @ self.sin
+

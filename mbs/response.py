@@ -15,6 +15,9 @@ import numpy as np
 from .system import LinearSystem
 
 
+PHASOR_BUDGET_BYTES = 256 * 2 ** 20   # cos/sin tables kept per response up to this size (else chunked)
+
+
 @dataclass
 class Response:
     """q(t), q̇(t) on the model's DOFs.
@@ -33,6 +36,7 @@ class Response:
     contact_loss: bool = False  # mesh forces clipped at zero (tooth separation) when True
     qdd: np.ndarray | None = None  # (n, T) m/s², when the solver has it exactly (else differentiated)
     lines: object | None = None    # the solver's line spectrum of q incl. DC (frequency-domain solvers)
+    _phasors: object | None = field(default=None, repr=False, compare=False)   # cached cos/sin tables
 
     def __post_init__(self):
         if (self._q is None or self._qd is None) and self.lines is None:
@@ -55,11 +59,14 @@ class Response:
         2 acceleration [m/s²] (exact from the lines when the solver has them)."""
         R = np.atleast_2d(np.asarray(R, float))
         if self.lines is not None:
-            from .lines import Lines
-            P = Lines(self.lines.freqs, self.lines.amps @ R.T)
-            for _ in range(order):
-                P = P.derivative()
-            return P.evaluate(self.t)
+            from .lines import Lines, Phasors
+            freqs = self.lines.freqs
+            amps = (self.lines.amps @ R.T) * ((2j * np.pi * freqs) ** order)[:, None]
+            if Phasors.nbytes(len(freqs), len(self.t)) <= PHASOR_BUDGET_BYTES:
+                if self._phasors is None or self._phasors.freqs is not freqs:
+                    self._phasors = Phasors(freqs, self.t)
+                return self._phasors.evaluate(amps)
+            return Lines(freqs, amps).evaluate(self.t)      # time-chunked, any line count
         if order == 0:
             return R @ self.q
         if order == 1:
