@@ -378,17 +378,27 @@ def _finite_dimensionless(
 
     if not grooves:
         # 360° plain bearing: rotationally symmetric, solve along the line of centres.
-        def g(eps):
-            f, _ = film_force(eps, 0.0)
-            return math.log(math.hypot(*f) / w_bar)
+        memo = {}
 
-        if g(MAX_ECCENTRICITY) < 0.0:
-            raise ConfigError(
-                f"load_N: too large for the film, eccentricity ratio would exceed {MAX_ECCENTRICITY} (S = {sommerfeld:.3g})"
-            )
-        if g(_MIN_ECCENTRICITY) > 0.0:
-            raise ConfigError(f"load_N: too small, eccentricity ratio below {_MIN_ECCENTRICITY} (S = {sommerfeld:.3g})")
-        eps = brentq(g, _MIN_ECCENTRICITY, MAX_ECCENTRICITY, xtol=1e-10, rtol=1e-10)
+        def g(eps):      # memoised: brentq re-evaluates the bracket ends
+            if eps not in memo:
+                f, _ = film_force(eps, 0.0)
+                memo[eps] = math.log(math.hypot(*f) / w_bar)
+            return memo[eps]
+
+        # bracket around the short-bearing eccentricity first: the film solves at the extreme
+        # eccentricities (slow cavitation iterations) cost as much as the whole root search
+        e_s = _short_eccentricity(sommerfeld, l_over_d)
+        lo, hi = max(_MIN_ECCENTRICITY, 0.5 * e_s), min(MAX_ECCENTRICITY, e_s + 0.5 * (1.0 - e_s))
+        if not (g(lo) < 0.0 < g(hi)):
+            lo, hi = _MIN_ECCENTRICITY, MAX_ECCENTRICITY
+            if g(hi) < 0.0:
+                raise ConfigError(
+                    f"load_N: too large for the film, eccentricity ratio would exceed {MAX_ECCENTRICITY} (S = {sommerfeld:.3g})"
+                )
+            if g(lo) > 0.0:
+                raise ConfigError(f"load_N: too small, eccentricity ratio below {_MIN_ECCENTRICITY} (S = {sommerfeld:.3g})")
+        eps = brentq(g, lo, hi, xtol=1e-10, rtol=1e-10)
         X, Y = eps, 0.0
         f, free = film_force(X, Y)
         # load direction = -f; line of centres = computation x-axis

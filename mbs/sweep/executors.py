@@ -88,9 +88,13 @@ class DaskExecutor(Executor):
             if n < 1:
                 raise ConfigError(f"--workers: must be >= 1, got {n}")
             env = worker_environ()
-            # threads must be limited before the worker process imports numpy
-            dask.config.set({"distributed.nanny.pre-spawn-environ": {
-                **dask.config.get("distributed.nanny.pre-spawn-environ", {}), **env}})
+            # threads must be limited before the worker process imports numpy.  Not dask's
+            # MALLOC_TRIM_THRESHOLD_: setting it switches off glibc's dynamic mmap threshold, so
+            # every array above 128 kB is mmap'ed and page-faulted afresh (measured: a case build
+            # 1.0 -> 2.0 s in a worker)
+            pre = {k: v for k, v in dask.config.get("distributed.nanny.pre-spawn-environ", {}).items()
+                   if k != "MALLOC_TRIM_THRESHOLD_"}
+            dask.config.set({"distributed.nanny.pre-spawn-environ": {**pre, **env}})
             self.cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
                                         silence_logs=40, env=env)
             self.client = Client(self.cluster)
