@@ -238,10 +238,12 @@ def _summary_text(s: dict) -> str:
     lines = [f"solver: {s['solver']}   window {s['window_s']:.3f} s"]
     f = s["frequencies_Hz"]
     lines.append("f1 = {:.2f} Hz, f2 = {:.2f} Hz, fH = {:.4f} Hz".format(f.get("f1", 0), f.get("f2", 0), f.get("fH", 0)))
-    lines.append(f"{'bearing':15s} {'Z min':>10s} {'Z max':>10s} {'Y min':>10s} {'Y max':>10s} {'RMS |F|':>10s}  [N]")
+    lines.append(f"{'bearing':15s} {'Z min':>10s} {'Z max':>10s} {'Y min':>10s} {'Y max':>10s} {'RMS |F|':>10s} "
+                 f"{'RMS dyn':>10s}  [N]")
     for name, b in s["bearing_force_N"].items():
+        dyn = b.get("rms_dynamic", float("nan"))
         lines.append(f"{name:15s} {b['Z']['min']:10.0f} {b['Z']['max']:10.0f} {b['Y']['min']:10.0f} "
-                     f"{b['Y']['max']:10.0f} {b['rms_resultant']:10.0f}")
+                     f"{b['Y']['max']:10.0f} {b['rms_resultant']:10.0f} {dyn:10.0f}")
     for st, v in s["lsc"].items():
         lines.append(f"LSC {st}: B = {v['B']:.4f}  external {v.get('external_range')}  internal {v.get('internal_range')}")
     return "\n".join(lines)

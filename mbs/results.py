@@ -187,8 +187,19 @@ class Results:
         return self.bearing[name][DIRECTIONS.index(direction)]
 
     def rms_resultant(self, name: str) -> float:
+        """Paper Eq. 31 on the total bearing force (static load included) [N]."""
         F = self.bearing[name]
         return float(np.sqrt(np.mean(F[0] ** 2 + F[1] ** 2)))
+
+    def rms_dynamic(self, name: str) -> float:
+        """Paper Eq. 31 on the dynamic bearing force, its mean removed [N].
+
+        The paper's forces look dynamic only (Fig. 5: output shaft Z -2300...2440 N about a near-zero
+        mean, although the shaft carries weight and gear reactions); the static part of the planet
+        bearings (~50-70 kN here) would otherwise hide every dynamic trend of Figs 9-14."""
+        F = self.bearing[name]
+        D = F - F.mean(axis=1, keepdims=True)
+        return float(np.sqrt(np.mean(D[0] ** 2 + D[1] ** 2)))
 
     def lsc(self, stage: str) -> dict:
         out = {}
@@ -225,7 +236,8 @@ class Results:
                "window_s": float(self.t[-1] - self.t[0] + (self.t[1] - self.t[0])),
                "bearing_force_N": {}, "lsc": {}}
         for name, F in self.bearing.items():
-            out["bearing_force_N"][name] = {**_ranges(F), "rms_resultant": self.rms_resultant(name)}
+            out["bearing_force_N"][name] = {**_ranges(F), "rms_resultant": self.rms_resultant(name),
+                                            "rms_dynamic": self.rms_dynamic(name)}
         for st in sorted({k[0] for k in self.lsc_periods}):
             out["lsc"][st] = self.lsc(st)
         if self.foundation is None:

@@ -53,6 +53,9 @@ def test_results_netcdf_has_units_and_provenance(run_dir):
     # RMS resultant recomputed from the stored force history (Eq. 31)
     F = ds["bearing_force"].sel(bearing="output").values
     assert np.sqrt(np.mean(F[0] ** 2 + F[1] ** 2)) == pytest.approx(s["bearing_force_N"]["output"]["rms_resultant"], rel=1e-9)
+    D = F - F.mean(axis=1, keepdims=True)          # the same on the dynamic part
+    assert np.sqrt(np.mean(D[0] ** 2 + D[1] ** 2)) == pytest.approx(s["bearing_force_N"]["output"]["rms_dynamic"], rel=1e-9)
+    assert s["bearing_force_N"]["output"]["rms_dynamic"] < s["bearing_force_N"]["output"]["rms_resultant"]
     ds.close()
 
 

@@ -2,6 +2,10 @@
 
 Asserts the trends, not the paper's numbers: bearing forces fall as isolators are added (3 → 18), and
 the stiffness curves level off (the change from 200 to 800 N/µm is smaller than from 10 to 200 N/µm).
+The force measure is Eq. 31 as written, on the total force (``rms_resultant``).  The dynamic part alone
+(``rms_dynamic``, mean removed; the paper's forces oscillate about zero in Fig. 5) barely moves with the
+isolators in this model (planets: < 2 % over 10–800 N/µm), so the trends below come from the static
+load redistribution of the soft case (the input shaft's static reaction doubles from 3 to 6 isolators).
 Needs ``reduced_case.default_case`` (the Craig-Bampton twin-layer case, issue 3).
 """
 import numpy as np
@@ -35,10 +39,11 @@ def curves(tmp_path, name, parameters):
 
 
 @pytest.mark.xfail(strict=False, reason=(
-    "the model does not reproduce Fig. 9-10 yet: at the paper's settings (sweeps/paper_isolator_count.toml, "
-    "reduced case of 7f8b0b7) the RMS bearing force of the input shaft rises from 1450 N (3 isolators) to 2012 N "
-    "(18), the output shaft from 1744 to 2122 N, encased planets 1, 4, 5 rise and only planets 2, 3 fall; "
-    "the sweep machinery is not at fault (the stiffness curves below do level off)"))
+    "the model does not reproduce Fig. 9-10: at the paper's settings (reduced case, 200 mesh periods) the total "
+    "RMS (Eq. 31) of the input shaft rises 1645 -> 2367 N from 3 to 18 isolators and the output 1436 -> 1684 N, "
+    "because the static shaft reactions redistribute (input 1.3 -> 2.1 kN); the dynamic RMS (mean removed) of the "
+    "output falls 924 -> 838 N, the input stays flat (1021 -> 1028 N) and encased planets 1, 3, 4, 5 rise "
+    "(planet 1: 564 -> 663 N)"))
 def test_bearing_forces_fall_with_isolator_count(tmp_path):
     ds = curves(tmp_path, "count", '"case.n_isolators" = [3, 18]\n"case.isolator_stiffness" = ["7.3e6 N/m"]\n')
     F = ds["rms_resultant"].isel({"case.isolator_stiffness": 0})

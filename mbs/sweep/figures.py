@@ -76,29 +76,33 @@ def sweep_figures(ds, out_dir) -> list[Path]:
         x, xlabel, log = _axis(ds, dim)
         tag = dim.split(".")[-1]
         multi = len(ds["status"].dims) > 1
-        # Figs 9 / 12: input and output shafts
+        # Figs 9 / 12 (shafts) and 10 / 13 (encased planets): Eq. 31 on the total force and on the
+        # dynamic force (mean removed; the paper's forces look dynamic only, see Results.rms_dynamic)
         shafts = [b for b in ("input", "output") if b in bearings]
-        if shafts:
-            fig, axs = plt.subplots(1, len(shafts), figsize=(4.2 * len(shafts), 3.4), constrained_layout=True, squeeze=False)
-            for ax, b in zip(axs[0], shafts):
-                _plot(ax, ds, "rms_resultant", dim, x, log, bearing=b)
-                ax.set_title(f"bearing force of {b} shaft")
-                ax.set_xlabel(xlabel)
-                ax.set_ylabel("RMS resultant force [N]")
+        for var, suffix, what in (("rms_resultant", "", "RMS resultant force [N]"),
+                                  ("rms_dynamic", "_dynamic", "RMS dynamic resultant [N]")):
+            if var not in ds or not np.isfinite(ds[var].values).any():
+                continue
+            if shafts:
+                fig, axs = plt.subplots(1, len(shafts), figsize=(4.2 * len(shafts), 3.4), constrained_layout=True, squeeze=False)
+                for ax, b in zip(axs[0], shafts):
+                    _plot(ax, ds, var, dim, x, log, bearing=b)
+                    ax.set_title(f"bearing force of {b} shaft")
+                    ax.set_xlabel(xlabel)
+                    ax.set_ylabel(what)
+                    if multi:
+                        ax.legend(fontsize=6)
+                paths.append(_save(fig, out / f"bearing_shafts{suffix}_vs_{tag}.png"))
+            if enc:
+                fig, axs = plt.subplots(1, len(enc), figsize=(2.9 * len(enc), 3.2), constrained_layout=True, squeeze=False)
+                for ax, b in zip(axs[0], enc):
+                    _plot(ax, ds, var, dim, x, log, bearing=b)
+                    ax.set_title(f"planet bearing {b.rsplit('_', 1)[-1]} (encased)", fontsize=9)
+                    ax.set_xlabel(xlabel, fontsize=8)
+                axs[0][0].set_ylabel(what)
                 if multi:
-                    ax.legend(fontsize=6)
-            paths.append(_save(fig, out / f"bearing_shafts_vs_{tag}.png"))
-        # Figs 10 / 13: encased-stage planet bearings
-        if enc:
-            fig, axs = plt.subplots(1, len(enc), figsize=(2.9 * len(enc), 3.2), constrained_layout=True, squeeze=False)
-            for ax, b in zip(axs[0], enc):
-                _plot(ax, ds, "rms_resultant", dim, x, log, bearing=b)
-                ax.set_title(f"planet bearing {b.rsplit('_', 1)[-1]} (encased)", fontsize=9)
-                ax.set_xlabel(xlabel, fontsize=8)
-            axs[0][0].set_ylabel("RMS resultant force [N]")
-            if multi:
-                axs[0][0].legend(fontsize=6)
-            paths.append(_save(fig, out / f"bearing_planets_encased_vs_{tag}.png"))
+                    axs[0][0].legend(fontsize=6)
+                paths.append(_save(fig, out / f"bearing_planets_encased{suffix}_vs_{tag}.png"))
         # Figs 11 / 14: Bp and Bm
         fig, axs = plt.subplots(1, 2, figsize=(8.4, 3.4), constrained_layout=True)
         for ax, st, name in zip(axs, ("differential", "encased"), ("Bp", "Bm")):

@@ -149,6 +149,7 @@ class ResultStore:
             bearings += [b for b in r["summary"]["bearing_force_N"] if b not in bearings]
         nb = len(bearings)
         rms = np.full(shape + (nb,), np.nan)
+        rms_dyn = np.full(shape + (nb,), np.nan)
         stat = {k: np.full(shape + (nb, 2), np.nan) for k in ("mean", "min", "max")}
         B = np.full(shape + (len(STAGES),), np.nan)
         status = np.full(shape, "pending", dtype=object)
@@ -173,6 +174,7 @@ class ResultStore:
                 if bf is None:
                     continue
                 rms[pos + (j,)] = bf["rms_resultant"]
+                rms_dyn[pos + (j,)] = bf.get("rms_dynamic", np.nan)   # records of older versions lack it
                 for k in stat:
                     stat[k][pos + (j,)] = [bf["Z"][k], bf["Y"][k]]
             for j, st in enumerate(STAGES):
@@ -200,6 +202,7 @@ class ResultStore:
         vd = lambda a, extra=(): (tuple(dims) + extra, a)  # noqa: E731
         ds = xr.Dataset(
             {"rms_resultant": (*vd(rms, ("bearing",)), {"units": "N", "long_name": "RMS resultant bearing force (Eq. 31)"}),
+             "rms_dynamic": (*vd(rms_dyn, ("bearing",)), {"units": "N", "long_name": "RMS resultant of the dynamic bearing force (Eq. 31, mean removed)"}),
              "B": (*vd(B, ("stage",)), {"units": "1", "long_name": "load sharing coefficient B of the stage (Eq. 30)"}),
              **{f"bearing_force_{k}": (*vd(v, ("bearing", "direction")), {"units": "N", "long_name": f"{k} bearing force"})
                 for k, v in stat.items()},
@@ -236,6 +239,7 @@ def summary_curves(ds, status: dict) -> dict:
         "coords": {f: ds[f].values.tolist() for f in json.loads(ds.attrs["fields"])},
         "counts": {k: len(v) for k, v in status.items()},
         "rms_resultant_N": {b: ds["rms_resultant"].sel(bearing=b).values.tolist() for b in ds["bearing"].values.tolist()},
+        "rms_dynamic_N": {b: ds["rms_dynamic"].sel(bearing=b).values.tolist() for b in ds["bearing"].values.tolist()},
         "B": {st: ds["B"].sel(stage=st).values.tolist() for st in STAGES},
         "failed": [{"key": c["key"], "values": c["values"], "error": c["error"].get("message", "")} for c in status["failed"]],
     }
