@@ -10,6 +10,11 @@
    empty store each time — serial (``--serial``) vs the default LocalCluster; medians over
    ``--repeat`` runs and the ratio (target: both sweeps ≤ 2 min on the 2-core machine).
 
+Measured here (2 cores, reduced case, 2026-12-12): case change median 62-67 ms (max 88 ms); whole case
+median 2.7-3.0 s (was 4.2 s before the cached phasor tables); both paper sweeps cold: serial 80.0 s,
+LocalCluster 70.2 s (ratio 1.14; before: 124.7 s / 103.2 s).  Two processes on this VM's 2 vCPUs run
+~1.35x slower each than one alone, which bounds the cluster's gain.
+
 ``--case rigid`` runs the same sweeps on the rigid-case limit (bores fixed; the isolators then do
 not act, but the cost of the gear-train side is the same) — use it while the reduced case is not
 available.  ``--coarse`` uses 50 mesh periods and the short bearing theory.
