@@ -55,6 +55,12 @@ class PeriodicModel:
             self._dk_f[j, :len(d.freqs)], self._dk_a[j, :len(d.freqs)] = d.freqs, d.amps
         self._W = np.array([m.w for m in self.system.meshes]) if self.system.meshes else np.zeros((0, self.system.n))
         self._solver = None   # LineSolver on (K̄, M, D̄), built on first use
+        # the rows and columns the periodic terms touch (gear and carrier-journal DOFs): products and
+        # merges run on those only, ~1/5 of the DOFs with the reduced case
+        self._bK = _nonzero_pattern(self.bearing_K)
+        self._bD = _nonzero_pattern(self.bearing_D)
+        w_rows = np.flatnonzero(np.abs(self._W).sum(axis=0)) if self.meshes else np.zeros(0, int)
+        self._rows = np.union1d(w_rows, np.union1d(self._bK[0], self._bD[0])).astype(int)
 
     @classmethod
     def of(cls, system: LinearSystem, meshes: bool = True, bearings: bool = True) -> "PeriodicModel":
@@ -96,19 +102,28 @@ class PeriodicModel:
     def periodic_force(self, X: Lines) -> Lines:
         """−ΔK(t)X(t) − ΔD(t)Ẋ(t) as lines (exact products)."""
         n = self.system.n
-        fs, amps = [np.zeros(0)], [np.zeros((0, n), complex)]
+        R = self._rows
+        at = np.full(n, -1)
+        at[R] = np.arange(len(R))
+        fs, amps = [np.zeros(0)], [np.zeros((0, len(R)), complex)]
         if self.meshes and self.system.meshes:
-            f_m, a_m = self._mesh_force(X)
+            f_m, a_m = self._mesh_force(X, R)
             fs.append(f_m)
             amps.append(a_m)
         if len(self.bearing_freqs):
-            for f, a in (_matrix_pairs(self.bearing_freqs, -self.bearing_K, X),
-                         _matrix_pairs(self.bearing_freqs, -self.bearing_D, X.derivative())):
-                fs.append(f)
-                amps.append(a)
-        return Lines.from_pairs(np.concatenate(fs), np.concatenate(amps), (n,))
+            for (rows, cols), A, Y in ((self._bK, -self.bearing_K, X), (self._bD, -self.bearing_D, X.derivative())):
+                if len(rows):
+                    f, a = _matrix_pairs(self.bearing_freqs, A, Y, rows, cols)
+                    full = np.zeros((len(f), len(R)), complex)
+                    full[:, at[rows]] = a
+                    fs.append(f)
+                    amps.append(full)
+        merged = Lines.from_pairs(np.concatenate(fs), np.concatenate(amps), (len(R),))
+        out = np.zeros((len(merged.freqs), n), complex)
+        out[:, R] = merged.amps
+        return Lines(merged.freqs, out)
 
-    def _mesh_force(self, X: Lines) -> tuple[np.ndarray, np.ndarray]:
+    def _mesh_force(self, X: Lines, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Σ_j −w_j·Δk_j(t)·(w_j·X(t)): scalar products per mesh, merged by frequency, then one
         (lines × meshes) @ (meshes × n) product (never an array of all pairs × n)."""
         from scipy.sparse import coo_matrix
@@ -123,14 +138,14 @@ class PeriodicModel:
             vals.append(a)
             cols.append(np.full(len(f), j))
         if not fs:
-            return np.zeros(0), np.zeros((0, self.system.n), complex)
+            return np.zeros(0), np.zeros((0, len(rows)), complex)
         f, a, c = np.concatenate(fs), np.concatenate(vals), np.concatenate(cols)
         a = np.where(f < 0, np.conj(a), a)
         key = np.round(np.abs(f), 9)
         uniq, inv = np.unique(key, return_inverse=True)
         shape = (len(uniq), len(self.system.meshes))
         Sm = coo_matrix((a.real, (inv, c)), shape=shape).toarray() + 1j * coo_matrix((a.imag, (inv, c)), shape=shape).toarray()
-        return uniq, -Sm @ W
+        return uniq, -Sm @ W[:, rows]
 
     def line_solver(self) -> LineSolver:
         """The solver of H̄(ω) = K̄ − ω²M + iωD̄ (built on first use)."""
@@ -159,21 +174,24 @@ class PeriodicModel:
         return K, D
 
 
-def _matrix_pairs(freqs: np.ndarray, A: np.ndarray, X: Lines) -> tuple[np.ndarray, np.ndarray]:
-    """Unmerged lines of (Re Σ_l A_l e^{iω_l t})·X(t) for matrix lines A (L, n, n) and vector lines X.
-
-    Only the rows and columns where some A_l is nonzero (the carrier and bore DOFs) are multiplied."""
+def _nonzero_pattern(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(rows, cols) where some matrix line A_l (A: (L, n, n)) is nonzero."""
+    if A.size == 0:
+        return np.zeros(0, int), np.zeros(0, int)
     nz = np.abs(A).sum(axis=0) != 0
-    rows, cols = np.flatnonzero(nz.any(axis=1)), np.flatnonzero(nz.any(axis=0))
+    return np.flatnonzero(nz.any(axis=1)), np.flatnonzero(nz.any(axis=0))
+
+
+def _matrix_pairs(freqs: np.ndarray, A: np.ndarray, X: Lines, rows: np.ndarray, cols: np.ndarray):
+    """Unmerged lines of (Re Σ_l A_l e^{iω_l t})·X(t) for matrix lines A (L, n, n) and vector lines X,
+    on ``rows`` only (the rows where some A_l is nonzero; ``cols`` likewise): (freqs, amps (·, len(rows)))."""
     Xc = X.amps[:, cols]
     fs, amps = [], []
     for f, Al in zip(freqs, A):
         At = Al[np.ix_(rows, cols)].T
         for fl, al in ((f + X.freqs, Xc), (f - X.freqs, np.conj(Xc))):
-            a = np.zeros((len(fl), X.amps.shape[1]), complex)
-            a[:, rows] = 0.5 * al @ At
             fs.append(fl)
-            amps.append(a)
+            amps.append(0.5 * al @ At)
     return np.concatenate(fs), np.concatenate(amps)
 
 
