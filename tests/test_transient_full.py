@@ -137,20 +137,30 @@ def test_full_model_transient_vs_fourier_and_the_lti_cause():
 def test_condensed_case_equals_full_case():
     """The case DOFs that no bearing touches, integrated inside each generalized-α step
     (exudyn_model.CaseCondensation: their Schur complement on the bores), give the discrete solution
-    of the full model (every case DOF an Exudyn coordinate) to the Newton tolerance."""
+    of the full model (every case DOF an Exudyn coordinate) to the Newton tolerance: through the
+    force-mode user function, and in prestep mode both as a linear element whose force vector is set
+    per step from the replicated u-predictor (case_force="linear", the default) and through its own
+    force user function (case_force="user").  Chunks of 250 steps: the restarts (initial
+    accelerations, a_alg reset) are part of what is compared."""
     cfg = loads('[case]\nmodel = "rigid"\n')
     s = api.build_system(cfg, case=synthetic_case())
     runs = {}
-    for cpl, mode in (("full", "force"), ("condensed", "force"), ("condensed", "prestep")):
+    variants = (("full", "force", "linear"), ("condensed", "force", "linear"), ("condensed", "prestep", "linear"),
+                ("condensed", "prestep", "user"))
+    for cpl, mode, cf in variants:
         r = run_transient(s, TransientOptions(n_periods=3, initial="fourier", settle=0.0, case_coupling=cpl,
-                                              coupling=mode, newton_rel_tol=1e-9, newton_abs_tol=1e-4, chunk_steps=250))
+                                              coupling=mode, case_force=cf, newton_rel_tol=1e-9, newton_abs_tol=1e-4,
+                                              chunk_steps=250))
         assert r.meta["case_coupling"] == cpl
-        runs[cpl, mode] = r.q
+        runs[cpl, mode, cf] = r.q
     assert r.meta["condensed_case_dofs"] > 0
-    a = runs["full", "force"]
+    a = runs["full", "force", "linear"]
     dyn = np.abs(a - a[:, :1]).max(axis=1)
-    for mode in ("force", "prestep"):
-        assert np.all(np.abs(a - runs["condensed", mode]).max(axis=1) <= 1e-7 * dyn + 1e-15), mode
+    for key in variants[1:]:
+        assert np.all(np.abs(a - runs[key]).max(axis=1) <= 1e-7 * dyn + 1e-15), key
+    # the two prestep forms of the condensed case: the same step equations, the same Jacobian
+    b = runs["condensed", "prestep", "user"]
+    assert np.all(np.abs(b - runs["condensed", "prestep", "linear"]).max(axis=1) <= 1e-8 * dyn + 1e-15)
 
 
 def test_batched_operator_equals_force():

@@ -20,7 +20,13 @@ Items (names, not handles, in everything public):
   (differential meshes and planet bearings, whose frames turn) and the condensed case's force on
   its bores, either as one ``forceUserFunction`` with its exact ``jacobianUserFunction``
   (``mode="force"``, needed for tooth separation) or as a linear element whose K, D, f are set
-  once per step by a ``PreStepUserFunction`` (``mode="prestep"``).
+  once per step by a ``PreStepUserFunction`` (``mode="prestep"``, K and D from sparse triplets
+  prepared for 64 steps at a time);
+* ``condensed_case`` (prestep mode): the condensed case's force on its bores, g + H (u − u_p), as
+  a linear element with the constant stiffness −H and the force vector g − H u_p set in the SAME
+  prestep call, from Exudyn's u-predictor replicated there (``case_force="linear"``), so no Python
+  runs inside the Newton iterations; ``case_force="user"`` keeps it as a force user function
+  called every Newton iteration (the reference form).
 
 Why the case is condensed: Exudyn evaluates ``ObjectGenericODE2`` matrices as triplets (≈ 4–8 ns
 per non-zero and residual, the mass matrix included) and its sparse LU fills the dense case block;
@@ -67,7 +73,9 @@ class CaseCondensation:
     ``f_u = g + H (u − u_p)``, H = S_uw S_ww⁻¹ S_wu, g = −(C_uw v_pw + K_uw q_pw) + S_uw S_ww⁻¹ r_w:
     the Schur complement of the step equations, exact for any δ_u.  After each step the w-state is
     updated with Exudyn's own formulas (algorithmic accelerations included), so the discrete
-    solution equals that of the full model to the Newton tolerance.
+    solution equals that of the full model to the Newton tolerance.  Per step, g is one product
+    with constant matrices (R = S_uw S_ww⁻¹ folded in at build), and S_ww⁻¹ is applied once, when
+    the step is closed: δ_w = −S_ww⁻¹ r_w(converged u) (:meth:`_finalize`).
 
     The w-DOFs are carried in their own modal coordinates (q_w = Φ η, ΦᵀM_wwΦ = I, ΦᵀK_wwΦ = Λ);
     when the case damping is Rayleigh plus a low-rank part (the isolator dashpots: rank 3 per
@@ -80,6 +88,16 @@ class CaseCondensation:
     step carries the converged u.  ``begin_chunk`` before every ``SolveDynamic`` (Exudyn then
     computes initial accelerations: the force is the physical one, −(M_uw a_w + C_uw v_w + K_uw q_w)),
     ``end_chunk`` after it (closes the last step).
+
+    Linear protocol (``case_force="linear"``, the default with ``mode="prestep"``): the affine force
+    is a linear ``ObjectGenericODE2`` on the bore node with the constant stiffness −H (so that
+    f = f_c − (−H) u = f_c + H u) and the force vector f_c = g − H u_p set ONCE per step by the
+    prestep function, so the Newton iterations run in C++.  That needs Exudyn's u-predictor before
+    the step: :meth:`prestep_linear` replicates it from the u-state X_u = [u, u̇, ü, a_alg] (Exudyn's
+    coordinates, without reference values) with the same Cp, kf as the w-state; X_u is taken from
+    Exudyn at the first step of a chunk (u, u̇ and the initial accelerations Exudyn just computed,
+    a_alg = ü as Exudyn restarts) and afterwards advanced from δ_u = u_converged − u_p, u_converged
+    read from ``systemData`` at the next prestep (which also finalises the w-state).
     """
 
     def __init__(self, model: InertialModel, h: float, rho_inf: float, u_idx, w_idx, qe0, ve0, ae0):
@@ -117,9 +135,11 @@ class CaseCondensation:
             s = bp + gp * c_diag + lam                     # S_ww = diag(s) + γ' V diag(ev) Vᵀ
             Us = V / s[:, None]
             cap = np.diag(1.0 / (gp * ev)) + V.T @ Us if r else np.zeros((0, 0))
+            cap_inv = np.linalg.inv(cap) if r else cap
+            # step form (see _finalize): a − cap⁻¹(Usᵀr + UsᵀV a) = M3 [Vᵀv_p; Vᵀ(s⁻¹∘r)], a = ev∘(Vᵀv_p)
+            M3 = np.hstack([np.diag(ev) - cap_inv @ (Us.T @ V) @ np.diag(ev), -cap_inv]) if r else None
             self.low_rank = dict(c=c_diag, V=np.ascontiguousarray(V), ev=ev, s_inv=1.0 / s,
-                                 Us=np.ascontiguousarray(Us), cap_inv=np.linalg.inv(cap) if r else cap,
-                                 UsTV=Us.T @ V)
+                                 Us=np.ascontiguousarray(Us), cap_inv=cap_inv, M3=M3, Bt=np.zeros((2, n)))
             self.Q = self._solve(Sw_wu)
         else:
             Sww = bp * np.eye(n) + gp * Cww + np.diag(lam)
@@ -127,8 +147,23 @@ class CaseCondensation:
             self.Cww = Cww
             self.Q = self.Sinv @ Sw_wu
         self.H = self.Suw @ self.Q
+        # the step's force at the predictor, g = R r_p − (K_uw q_pw + C_uw v_pw) with R = S_uw S_ww⁻¹ and
+        # r_p = Λ q_pw + C_ww v_pw + C_wu v_pu + K_wu u_p − F_w, folded into constant matrices once:
+        # g = G [q_pw; v_pw] + G_u [v_pu; u_p] + g_0 (one 14 × 2n product per step; the S_ww⁻¹ solve
+        # of the w-update is done once, at the end of the step, with the converged u: _finalize)
+        if self.low_rank is not None:   # S_ww = diag(s) + γ' V diag(ev) Vᵀ is symmetric
+            R = self._solve(np.ascontiguousarray(self.Suw.T)).T
+            RC = R * self.low_rank["c"] + ((R @ V) * ev) @ V.T
+        else:
+            R = self.Suw @ self.Sinv
+            RC = R @ self.Cww
+        Awu = np.hstack([Xwu["C"], Xwu["K"]])
+        self.G = np.ascontiguousarray(np.hstack([R * lam - Xuw["K"], RC - Xuw["C"]]))   # on [q_pw, v_pw]
+        self.Gu = R @ Awu                                                                # on [v_pu, u_p]
+        self.g0 = -R @ (Phi.T @ model.Fe[w])
+        # the w-rows at the converged u: M_wu ü + C_wu u̇ + K_wu u (ü = β'δ_u, u̇ = u̇_p + γ'δ_u)
+        self.Awu3 = np.ascontiguousarray(np.hstack([Xwu["M"], Xwu["C"], Xwu["K"]]))
         self.damping_rank = r
-        self.Awu = np.ascontiguousarray(np.hstack([Xwu["C"], Xwu["K"]]))            # on [v_pu, u_p]
         self.Fw = Phi.T @ model.Fe[w]
         self.Muw = Xuw["M"]
         self.cf = (1.0 - af) / (1.0 - am)
@@ -145,6 +180,10 @@ class CaseCondensation:
         self.pending = False
         self.initial_mode = False
         self.u_last = None
+        self.Xu = None                 # linear protocol: u-state [u, u̇, ü, a_alg] (4 × n_u) at a chunk start
+        # next predictor from the last one: Cp [P_0, P_1, 0, P_2] + (Cp kf) ⊗ δ
+        self.Cp3 = np.ascontiguousarray(self.Cp[:, [0, 1, 3]])
+        self.cpk = self.Cp @ self.kf
         self.record_t, self.record_x = [], []
 
     def _solve(self, r):
@@ -180,33 +219,71 @@ class CaseCondensation:
         self.X[3] = self.X[2]          # Exudyn restarts with algorithmic = initial accelerations
         self._record(t0)
 
-    def end_chunk(self):
+    def end_chunk(self, u_converged=None):
         if self.pending:
+            if u_converged is not None:
+                self.u_last = np.asarray(u_converged, float)
             self._finalize()
+        self.Xu = None
+
+    # -- linear protocol (constant stiffness −H, force vector per step) ----------------------
+    def initial_force_vector(self, u0) -> np.ndarray:
+        """f_c for Exudyn's initial accelerations at a chunk start: f_c + H u0 = the physical force
+        −(M_uw a_w + C_uw v_w + K_uw q_w) of the w-state."""
+        X = self.X
+        return -(self.Muw @ X[2] + self.Au_qv @ X[:2].ravel()) - self.H @ np.asarray(u0, float)
+
+    def prestep_linear(self, t: float, qu, vu, au) -> np.ndarray:
+        """At the start of the step ending at ``t``; qu (and at a chunk's first step vu, au) is
+        Exudyn's converged state of the last step.  Closes the last step (w-state from the converged
+        u, u-state from δ_u), predicts the new one and returns its force vector g − H u_p."""
+        qu = np.asarray(qu, float)
+        if self.Xu is None:             # first step of a chunk: Exudyn's (initial) state, a_alg = ü
+            a = np.asarray(au, float)
+            self.Xu = np.vstack([qu, np.asarray(vu, float), a, a])
+            self.initial_mode = False
+            Pu = self.Cp @ self.Xu                         # [u_p, u̇_p, a_alg*]
+        else:                           # X_u = [P_0, P_1, 0, P_2] + kf ⊗ δ_u, then its predictor
+            du = qu - self.up
+            self.u_last = qu
+            self._finalize()
+            Pu = self.Cp3 @ self.Pu
+            Pu += np.multiply.outer(self.cpk, du)
+        self.Pu = Pu
+        self._predict(t, Pu[0], Pu[1])
+        return self.g - self.H @ Pu[0]
 
     # -- the w-state (modal coordinates) -----------------------------------------------------
     def _predict(self, t, up, vpu):
         P = self.Cp @ self.X                               # [q_p, v_p, a_alg*]
-        qp, vp = P[0], P[1]
-        r0 = self.Awu @ np.concatenate((vpu, up)) + self.lam * qp - self.Fw
-        lr = self.low_rank
-        if lr is None:
-            y = self.Sinv @ (r0 + self.Cww @ vp)
-        else:
-            # r = r0 + c∘v_p + V a, a = ev∘(Vᵀv_p); S⁻¹r = s⁻¹∘(r0 + c∘v_p) + Us (a − cap⁻¹ Usᵀ r)
-            r0 += lr["c"] * vp
-            a = lr["ev"] * (lr["V"].T @ vp)
-            bb = lr["cap_inv"] @ (lr["Us"].T @ r0 + lr["UsTV"] @ a)
-            y = lr["s_inv"] * r0 + lr["Us"] @ (a - bb)
-        self.y = y
-        self.g = self.Suw @ y - self.Au_qv @ P[:2].ravel()
+        self.g = self.G @ P[:2].ravel() + self.Gu @ np.concatenate((vpu, up)) + self.g0
         self.P = P
-        self.up = up
+        self.up, self.vpu = up, vpu
         self.t_step = t
         self.pending = True
 
     def _finalize(self):
-        dw = -(self.y + self.Q @ (self.u_last - self.up))
+        """δ_w = −S_ww⁻¹ r_w at the converged u (the w-rows of the step equations at δ_w = 0):
+        r_w = Λ q_pw + C_ww v_pw − F_w + M_wu ü + C_wu u̇ + K_wu u.  Equal to −(S_ww⁻¹ r_p + Q δ_u)."""
+        du = self.u_last - self.up
+        P = self.P
+        qp, vp = P[0], P[1]
+        r = self.Awu3 @ np.concatenate((self.bp * du, self.vpu + self.gp * du, self.u_last)) + self.lam * qp - self.Fw
+        lr = self.low_rank
+        if lr is None:
+            y = self.Sinv @ (r + self.Cww @ vp)
+        else:
+            # C_ww v_p = c∘v_p + V a, a = ev∘(Vᵀv_p); S⁻¹(r + V a) = s⁻¹∘r + Us (a − cap⁻¹ Usᵀ(r + V a))
+            # with Us = s⁻¹∘V: V is read twice per step (memory-bound), the r×r algebra is one M3
+            r += lr["c"] * vp
+            if lr["M3"] is None:
+                y = lr["s_inv"] * r
+            else:
+                Bt = lr["Bt"]
+                Bt[0] = vp
+                np.multiply(lr["s_inv"], r, out=Bt[1])
+                y = lr["s_inv"] * (r + lr["V"] @ (lr["M3"] @ (Bt @ lr["V"]).ravel()))
+        dw = -y
         base = self.base
         base[:2] = self.P[:2]
         base[3] = self.P[2]
@@ -246,7 +323,15 @@ class OperatorTable:
     """The time-varying part as ``f(t) − L(t)·[q; q̇]`` (:meth:`InertialModel.operator_values`) on
     Exudyn's step grid t_k = t0 + k·(t_end − t0)/n (exactly the times Exudyn passes), evaluated for
     ``block`` steps at a time; off-grid times are evaluated directly.  One Newton call then costs one
-    (nu × 2nu) product instead of the per-call operator assembly."""
+    (nu × 2nu) product instead of the per-call operator assembly.
+
+    For the prestep mode the block also carries the stiffness and damping parts as Exudyn sparse
+    triplets (row, column, value) per step (:meth:`triplets`): a fresh
+    ``MatrixContainer`` is then filled from a ready array (≈ 2 µs) instead of scanning the dense
+    (nu × nu) matrix (≈ 4–7 µs), twice per step.  Zero values stay in (harmless in a sum of
+    triplets).  The (block, n, 3) arrays are allocated once with their rows and columns and only
+    their values are rewritten per block: the container copies its triplets, so reusing OUR array
+    is safe (unlike refilling a container the object holds)."""
 
     def __init__(self, model: InertialModel, block: int = 64):
         self.model, self.B = model, block
@@ -259,6 +344,18 @@ class OperatorTable:
         self.t = np.nan
         self.grid = None
         self.k0, self.vals, self.fb = 0, None, None
+        p = np.asarray(self.pat)
+        if len(np.unique(p)) != len(p):
+            raise AssertionError("operator pattern with repeated entries (triplets would sum them)")
+        row, col = p // (2 * nu), p % (2 * nu)
+        self._iK, self._iD = np.flatnonzero(col < nu), np.flatnonzero(col >= nu)
+        self._rcK = np.column_stack([row[self._iK], col[self._iK]]).astype(float)
+        self._rcD = np.column_stack([row[self._iD], col[self._iD] - nu]).astype(float)
+        self._tK = np.empty((block, len(self._iK), 3))
+        self._tD = np.empty((block, len(self._iD), 3))
+        self._tK[:, :, :2] = self._rcK
+        self._tD[:, :, :2] = self._rcD
+        self._t_block = None       # k0 of the block whose values are in _tK, _tD
 
     def set_grid(self, t0: float, t_end: float, n: int):
         self.grid = (t0, (t_end - t0) / n, n)
@@ -276,13 +373,30 @@ class OperatorTable:
                     kk = np.arange(k, min(k + self.B, n + 1))
                     self.vals, self.fb = self.model.operator_values(t0 + kk * hh)
                     self.k0 = k
+                    self._t_block = None
                 v, f = self.vals[k - self.k0], self.fb[k - self.k0]
+                self._kk = k - self.k0
         if v is None:
             v, f = self.model.operator_values(np.array([t]))
             v, f = v[0], f[0]
+            self._kk = None
+        self._v = v
         self._Lflat[self.pat] = v
         self.f = f
         self.t = t
+
+    def triplets(self, t: float):
+        """(K, D) at ``t`` as (n, 3) arrays of Exudyn sparse triplets, built for a block at a time."""
+        self.at(t)
+        if self._kk is None:
+            v = self._v
+            return (np.column_stack([self._rcK, v[self._iK]]), np.column_stack([self._rcD, v[self._iD]]))
+        if self._t_block != self.k0:
+            B = len(self.vals)
+            self._tK[:B, :, 2] = self.vals[:, self._iK]
+            self._tD[:B, :, 2] = self.vals[:, self._iD]
+            self._t_block = self.k0
+        return self._tK[self._kk], self._tD[self._kk]
 
 
 @dataclass
@@ -298,6 +412,8 @@ class ExudynModel:
     condensed: CaseCondensation | None = None
     table: OperatorTable | None = None
     info: dict = field(default_factory=dict)
+    case_object: int | None = None     # condensed case as a linear element (its force vector set per step)
+    case_slice: slice | None = None    # its Exudyn ODE2 coordinates
 
 
 def case_split(model: InertialModel) -> tuple[np.ndarray, np.ndarray]:
@@ -320,7 +436,7 @@ def initial_accelerations(model: InertialModel, t: float, qe: np.ndarray, ve: np
 
 def build_exudyn(model: InertialModel, qe0: np.ndarray, ve0: np.ndarray, user_functions: bool = True,
                  mode: str = "force", step: float | None = None, condense_case: bool | None = None,
-                 rho_inf: float = 0.9) -> ExudynModel:
+                 rho_inf: float = 0.9, case_force: str | None = None) -> ExudynModel:
     """Build the Exudyn system; ``user_functions=False`` leaves the time-varying part out
     (only valid for a model without it: used to prove the user function changes nothing).
 
@@ -333,7 +449,12 @@ def build_exudyn(model: InertialModel, qe0: np.ndarray, ve0: np.ndarray, user_fu
 
     ``condense_case`` (default: when there is a case and ``step`` is given): see
     :class:`CaseCondensation`; valid for the generalized-α integrator with spectral radius
-    ``rho_inf`` and the fixed step ``step`` only."""
+    ``rho_inf`` and the fixed step ``step`` only.  How the condensed case's force enters without the
+    force-mode user function (``case_force``): ``"linear"`` (default) a linear ``ObjectGenericODE2``
+    with the constant stiffness −H and its force vector set in the one prestep call (Exudyn's
+    u-predictor replicated there, :meth:`CaseCondensation.prestep_linear`: no Python in the Newton
+    iterations); ``"user"`` its own ``forceUserFunction`` + Jacobian, called every Newton iteration
+    (the earlier path, kept as the reference)."""
     import exudyn as exu
     from exudyn.itemInterface import (NodeGenericODE2, NodeRigidBody2D, ObjectGenericODE2, ObjectRigidBody2D,
                                       SensorNode, VNodeRigidBody2D, VObjectGenericODE2,
@@ -344,6 +465,10 @@ def build_exudyn(model: InertialModel, qe0: np.ndarray, ve0: np.ndarray, user_fu
         raise ValueError("build_exudyn(user_functions=False): the model has time-varying or carrier-frame terms")
     if mode not in ("force", "prestep"):
         raise ValueError(f"build_exudyn: mode {mode!r}; choose force or prestep")
+    if case_force is None:
+        case_force = "linear"
+    if case_force not in ("linear", "user"):
+        raise ValueError(f"build_exudyn: case_force {case_force!r}; choose linear or user")
     if mode == "prestep" and (model.contact_loss or step is None):
         raise ValueError("build_exudyn: prestep mode needs the step size and no tooth separation")
     lay = model.lay
@@ -391,6 +516,11 @@ def build_exudyn(model: InertialModel, qe0: np.ndarray, ve0: np.ndarray, user_fu
     def mc(a):   # sparse triplets in C++
         m = exu.MatrixContainer()
         m.SetWithDenseMatrix(np.asarray(a, float), useDenseMatrix=not SPARSE)
+        return m
+
+    def mc_triplets(trip):   # (n, 3) array of (row, column, value) of an (nu × nu) matrix
+        m = exu.MatrixContainer()
+        m.SetWithSparseMatrix(trip, numberOfRows=nu, numberOfColumns=nu, useDenseMatrix=not SPARSE)
         return m
 
     Kc, Cc = model.Ke.copy(), model.Ce.copy()
@@ -454,6 +584,27 @@ def build_exudyn(model: InertialModel, qe0: np.ndarray, ve0: np.ndarray, user_fu
         mbs.AddObject(ObjectGenericODE2(name="time_varying_couplings", nodeNumbers=tv_nodes, massMatrix=mc(Z),
                                         stiffnessMatrix=mc(Z), dampingMatrix=mc(Z), forceUserFunction=f_user,
                                         jacobianUserFunction=j_user, visualization=VObjectGenericODE2(show=False)))
+    cobj = None
+    linear_case = cc is not None and not (user_functions and mode == "force") and case_force == "linear"
+    if cc is not None and not (user_functions and mode == "force"):
+        Zc = np.zeros((ncu, ncu))
+        if linear_case:
+            # f = f_c − K u with K = −H: the Schur-complement force g + H (u − u_p) when f_c = g − H u_p
+            cobj = mbs.AddObject(ObjectGenericODE2(name="condensed_case", nodeNumbers=[nodes[-1]], massMatrix=mc(Zc),
+                                                   stiffnessMatrix=mc(-cc.H), dampingMatrix=mc(Zc),
+                                                   forceVector=list(np.zeros(ncu)),
+                                                   visualization=VObjectGenericODE2(show=False)))
+        else:
+            def fc_user(mbs_, t, itemNumber, q, q_t):
+                return cc.force(t, q, q_t)
+
+            def jc_user(mbs_, t, itemNumber, q, q_t, fODE2, fODE2_t):
+                return mc(-fODE2 * cc.H)
+
+            mbs.AddObject(ObjectGenericODE2(name="condensed_case", nodeNumbers=[nodes[-1]], massMatrix=mc(Zc),
+                                            stiffnessMatrix=mc(Zc), dampingMatrix=mc(Zc), forceUserFunction=fc_user,
+                                            jacobianUserFunction=jc_user, visualization=VObjectGenericODE2(show=False)))
+    tv = None
     if user_functions and mode == "prestep":
         table.at(0.0)
 
@@ -461,29 +612,35 @@ def build_exudyn(model: InertialModel, qe0: np.ndarray, ve0: np.ndarray, user_fu
                                              massMatrix=mc(np.zeros((nu, nu))), stiffnessMatrix=mc(table.L[:, :nu]),
                                              dampingMatrix=mc(table.L[:, nu:]), forceVector=list(table.f),
                                              visualization=VObjectGenericODE2(show=False)))
+    case_slice = None
+    if tv is not None or linear_case:
+        sd = mbs.systemData
+        if linear_case:
+            # the bore node's Exudyn ODE2 coordinates: the trailing ncu (asserted after Assemble)
+            n_ode2 = len(ex)
+            case_slice = slice(n_ode2 - ncu, n_ode2)
 
         def prestep(mbs_, t):
-            # Exudyn passes the time the step is solved for (its end time); fresh containers each
-            # step: refilling a container that the object holds breaks the Newton consistency
-            table.at(t)
-            model.n_calls += 1
-            mbs_.SetObjectParameter(tv, "stiffnessMatrix", mc(table.L[:, :nu]))
-            mbs_.SetObjectParameter(tv, "dampingMatrix", mc(table.L[:, nu:]))
-            mbs_.SetObjectParameter(tv, "forceVector", table.f)
+            # Exudyn passes the time the step is solved for (its end time) and still holds the last
+            # step's converged state; fresh containers each step: refilling a container that the
+            # object holds breaks the Newton consistency
+            if tv is not None:
+                tK, tD = table.triplets(t)
+                model.n_calls += 1
+                mbs_.SetObjectParameter(tv, "stiffnessMatrix", mc_triplets(tK))
+                mbs_.SetObjectParameter(tv, "dampingMatrix", mc_triplets(tD))
+                mbs_.SetObjectParameter(tv, "forceVector", table.f)
+            if linear_case:
+                q = np.asarray(sd.GetODE2Coordinates())[case_slice]
+                if cc.Xu is None:
+                    v = np.asarray(sd.GetODE2Coordinates_t())[case_slice]
+                    a = np.asarray(sd.GetODE2Coordinates_tt())[case_slice]
+                else:
+                    v = a = None
+                mbs_.SetObjectParameter(cobj, "forceVector", cc.prestep_linear(t, q, v, a))
             return True
 
         mbs.SetPreStepUserFunction(prestep)
-    if cc is not None and not (user_functions and mode == "force"):
-        def fc_user(mbs_, t, itemNumber, q, q_t):
-            return cc.force(t, q, q_t)
-
-        def jc_user(mbs_, t, itemNumber, q, q_t, fODE2, fODE2_t):
-            return mc(-fODE2 * cc.H)
-
-        Zc = np.zeros((ncu, ncu))
-        mbs.AddObject(ObjectGenericODE2(name="condensed_case", nodeNumbers=[nodes[-1]], massMatrix=mc(Zc),
-                                        stiffnessMatrix=mc(Zc), dampingMatrix=mc(Zc), forceUserFunction=fc_user,
-                                        jacobianUserFunction=jc_user, visualization=VObjectGenericODE2(show=False)))
     sensors = []
     for name, n, c in zip(names, nodes, coords):
         s1 = mbs.AddSensor(SensorNode(name=f"q_{name}", nodeNumber=n, storeInternal=True, writeToFile=False,
@@ -492,9 +649,16 @@ def build_exudyn(model: InertialModel, qe0: np.ndarray, ve0: np.ndarray, user_fu
                                       outputVariableType=exu.OutputVariableType.Coordinates_t))
         sensors.append((name, s1, s2, c))
     mbs.Assemble()
+    if case_slice is not None and (mbs.GetNodeODE2Index(nodes[-1]) != case_slice.start
+                                   or len(mbs.systemData.GetODE2Coordinates()) != case_slice.stop):
+        raise AssertionError("condensed case: the bore node's coordinates are not the trailing ones")
     return ExudynModel(SC, mbs, model, names, coords, sensors, obj, user_functions, cc, table,
                        info={"condensed_case_dofs": int(len(w_idx)) if condense_case else 0,
-                             "exudyn_coordinates": int(len(ex))})
+                             "exudyn_coordinates": int(len(ex)),
+                             "case_force": ("linear" if linear_case else "user" if cc is not None and
+                                            not (user_functions and mode == "force") else
+                                            "merged" if cc is not None else None)},
+                       case_object=cobj, case_slice=case_slice)
 
 
 def simulation_settings(h: float, n_steps: int, t0: float, sample_dt: float, integrator: str = "generalized_alpha",
@@ -536,9 +700,16 @@ def solve_chunk(em: ExudynModel, settings, integrator: str = "generalized_alpha"
                 or abs(ti.generalizedAlpha.spectralRadius - cc.rho_inf) > 0:
             raise ValueError("condensed case: built for generalized-α at a fixed step and spectral radius")
         cc.begin_chunk(ti.startTime)
+        if em.case_object is not None:    # Exudyn's initial accelerations see the physical case force
+            import exudyn as exu
+            u0 = np.asarray(em.mbs.systemData.GetODE2Coordinates(exu.ConfigurationType.Initial))[em.case_slice]
+            em.mbs.SetObjectParameter(em.case_object, "forceVector", cc.initial_force_vector(u0))
     em.mbs.SolveDynamic(settings, solverType=st, updateInitialValues=True, storeSolver=False, showHints=SHOW_HINTS)
     if cc is not None:
-        cc.end_chunk()
+        if em.case_object is not None:
+            cc.end_chunk(np.asarray(em.mbs.systemData.GetODE2Coordinates())[em.case_slice])
+        else:
+            cc.end_chunk()
 
 
 def read_sensors(em: ExudynModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

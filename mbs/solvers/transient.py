@@ -49,13 +49,18 @@ arrow M) cost 95 % of the step (Exudyn multiplies its matrices as triplets and i
 dense block); it is now condensed exactly inside the step (:class:`.exudyn_model.CaseCondensation`,
 ≈ 40 µs/step of numpy; Exudyn keeps the 14 bore DOFs).  The time-varying part is evaluated for 64
 steps at a time on Exudyn's step grid (:meth:`.inertial.InertialModel.operator_values`, ≈ 8 µs per
-step) and set once per step as a linear element (``coupling="prestep"``: ≈ 20 µs for the two
-matrix containers), so the Newton iterations (≈ 1.9 per step at rel. tolerance 3e-3, Jacobian
-rebuilt every 600 steps) run in C++; with tooth separation the force is evaluated per Newton call
-(≈ 5 µs crossing + 3 µs list-to-array + the product, 2.9 calls per step).  The issue's 40 µs/step
-is not reached: Exudyn's C++ step for 43 coordinates is ≈ 15–20 µs and the per-step Python
-(prestep call, two containers, the condensed case) adds 25–60 µs; the ≥ 10× over ``solve_ivp`` is
-reached for the reduced case, and for the rigid case against Radau (BDF: 5–6×).
+step) and set once per step as a linear element (``coupling="prestep"``: ≈ 10 µs for the two
+matrix containers, filled from sparse triplets prepared per 64-step block), and the condensed case
+is a linear element too (constant stiffness −H, its force vector set in the same prestep call from
+Exudyn's replicated u-predictor: ``case_force="linear"``; before, its force user function ran on
+every Newton call, ≈ 3 per step), so the Newton iterations (≈ 1.8 per step at rel. tolerance 3e-3,
+Jacobian built once per solve of 600 steps) run without Python; with tooth separation the force
+is evaluated per Newton call (≈ 5 µs crossing + 3 µs list-to-array + the product, 2.9 calls per
+step).  The issue's 40 µs/step is not reached: Exudyn's C++ step for 43 coordinates is ≈ 15–20 µs
+and the per-step Python (prestep call, operator block, two containers, the condensed case's
+≈ 40 µs of memory-bound numpy) adds 30–130 µs.  Same session, interleaved, 1920 steps, load ≈ 1.9:
+reduced case 189 → 167 µs/step CPU median (7 pairs), rigid case 79 → 77; the ≥ 10× over
+``solve_ivp`` is reached for the reduced case, and for the rigid case against Radau (BDF: 5–6×).
 
 Drive: the input torque and the output load torque are the train's ``Load``s; the load end of
 the output shaft (the ``c-load`` torsion spring of the train) turns at the prescribed nominal
@@ -105,6 +110,9 @@ class TransientOptions:
                                          # with tooth separation (nonlinear)
     case_coupling: str = "condensed"     # "condensed": the case DOFs no element touches integrated exactly inside
                                          # each generalized-α step (exudyn_model.CaseCondensation); "full": all in Exudyn
+    case_force: str = "linear"           # condensed case without the force-mode user function: "linear" a linear element
+                                         # (stiffness −H once, force vector in the one prestep call, no Python in the
+                                         # Newton iterations); "user" its own forceUserFunction per Newton iteration
     newton_rel_tol: float = 3e-3         # of the step's initial residual; vs the exact periodic solution (rigid case,
                                          # 40 mesh periods) the differences stay at the discretisation floor: bearing RMS
                                          # 1.2e-4, LSC 5e-6, mesh force 6e-5 of its peak (5.4e-5 at 1e-4), 20 % fewer calls
@@ -266,7 +274,8 @@ def run_transient(system: LinearSystem, opts: TransientOptions | None = None, pr
     if opts.case_coupling not in ("condensed", "full"):
         raise ValueError(f"transient.case_coupling: {opts.case_coupling!r}; choose condensed or full")
     condense = None if (opts.integrator == "generalized_alpha" and opts.case_coupling == "condensed") else False
-    em = build_exudyn(model, qe, ve, mode=coupling, step=h, condense_case=condense, rho_inf=opts.rho_inf)
+    em = build_exudyn(model, qe, ve, mode=coupling, step=h, condense_case=condense, rho_inf=opts.rho_inf,
+                      case_force=opts.case_force)
     T_win = opts.n_periods / f_ref
     wall0 = time.perf_counter()
     state = {"t": 0.0, "steps": 0, "case_coupling": ("condensed" if em.condensed is not None else

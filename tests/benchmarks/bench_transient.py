@@ -5,13 +5,15 @@ simulated time, medians of ``--repeat`` runs (wall and CPU time of this process)
 The Exudyn run is split into solves of ``TransientOptions.chunk_steps`` like :func:`run_transient`.
 
     python tests/benchmarks/bench_transient.py [--case reduced|rigid|synthetic] [--periods 5]
-        [--case-coupling condensed|full] [--rel-tol 1e-3] [--repeat 3] [--no-ivp]
+        [--case-coupling condensed|full] [--case-force linear|user] [--rel-tol 1e-3] [--repeat 3] [--no-ivp]
 
 Targets (issue 4): ≤ 40 µs/step and ≥ 10× faster than solve_ivp.  ``reduced`` (the default) is
 ``reduced_case.default_case`` (cached in ~/.cache/marine-gearbox after its first build);
 ``synthetic`` is a 45-DOF stand-in of the coarse case (7 bores × 6 + 3 modes, SPD matrices).
 ``--case-coupling full`` puts every case DOF into Exudyn (the state before the in-step
-condensation, :class:`mbs.solvers.exudyn_model.CaseCondensation`).  On a loaded machine quote the
+condensation, :class:`mbs.solvers.exudyn_model.CaseCondensation`); ``--case-force user`` keeps the
+condensed case as a force user function called every Newton iteration instead of the linear element
+set in the prestep call (``build_exudyn(case_force=...)``).  On a loaded machine quote the
 CPU medians: wall time then includes waiting for a core.
 """
 from __future__ import annotations
@@ -59,12 +61,13 @@ def _timed(fn):
     return time.perf_counter() - w0, time.process_time() - c0, out
 
 
-def exudyn_run(system, n_steps: int, h: float, coupling: str, case_coupling: str, rel_tol: float):
+def exudyn_run(system, n_steps: int, h: float, coupling: str, case_coupling: str, rel_tol: float,
+               case_force: str = "linear"):
     opts = TransientOptions(initial="fourier", newton_rel_tol=rel_tol)
     model = build_inertial_model(system)
     _, qe, ve = _initial_state(system, model, opts)
     em = build_exudyn(model, qe, ve, mode=coupling, step=h,
-                      condense_case=None if case_coupling == "condensed" else False)
+                      condense_case=None if case_coupling == "condensed" else False, case_force=case_force)
     model.n_calls = 0
 
     def solve():   # in solves of chunk_steps, as run_transient does (the Jacobian is rebuilt per solve)
@@ -114,6 +117,7 @@ def main():
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--coupling", default=TransientOptions().coupling, choices=("force", "prestep"))
     ap.add_argument("--case-coupling", default="condensed", choices=("condensed", "full"))
+    ap.add_argument("--case-force", default=TransientOptions().case_force, choices=("linear", "user"))
     ap.add_argument("--rel-tol", type=float, default=TransientOptions().newton_rel_tol)
     ap.add_argument("--steps-per-period", type=int, default=None, help="default: the TransientOptions step")
     ap.add_argument("--no-ivp", action="store_true", help="skip solve_ivp")
@@ -127,12 +131,12 @@ def main():
     t_end = n_steps * h
     print(f"case {a.case}: {system.n} linear DOFs, h = {h * 1e6:.3f} µs ({spp} steps per mesh period), {n_steps} steps, "
           f"t = {t_end * 1e3:.2f} ms; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
-    ex = [exudyn_run(system, n_steps, h, a.coupling, a.case_coupling, a.rel_tol) for _ in range(a.repeat)]
+    ex = [exudyn_run(system, n_steps, h, a.coupling, a.case_coupling, a.rel_tol, a.case_force) for _ in range(a.repeat)]
     ex_wall = statistics.median(r[0] for r in ex)
     ex_cpu = statistics.median(r[1] for r in ex)
     info = ex[0][3]
     print(f"exudyn generalized-α ({a.coupling}, case {a.case_coupling}, {info['exudyn_coordinates']} Exudyn coordinates, "
-          f"{info['condensed_case_dofs']} case DOFs condensed, rel. tol {a.rel_tol:g}): median {1e6 * ex_wall / n_steps:.1f} µs/step "
+          f"{info['condensed_case_dofs']} case DOFs condensed ({info.get('case_force')}), rel. tol {a.rel_tol:g}): median {1e6 * ex_wall / n_steps:.1f} µs/step "
           f"wall, {1e6 * ex_cpu / n_steps:.1f} µs/step CPU (min CPU {1e6 * min(r[1] for r in ex) / n_steps:.1f}), "
           f"{ex[0][2]:.2f} Python calls/step")
     print(f"  target <= 40 µs/step: {'met' if ex_cpu / n_steps <= 40e-6 else 'NOT met'} (CPU median)")
