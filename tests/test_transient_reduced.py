@@ -18,21 +18,26 @@ Windows, and why they are the shortest honest ones:
 * record 80 differential mesh periods (41 ms, 22 encased mesh periods: whole periods of both stages
   for the LSC), both solutions compared on the same samples.
 
-Measured (2-core machine, load ~1.5): exact solver 204 s (81 iterations to a relative change of 2.8e-7,
-time-domain residual 8.1e-4, 4864 lines), transient 5.4 s (9547 steps).  Relative differences of the
-transient to the exact solution:
+Measured 2026-12-12 (2-core machine): exact solver ~130 s (46 fixed-point iterations to a relative
+change of 9.7e-7, 4868 lines), transient ~5 s (9547 steps).  Relative differences of the transient to
+the exact solution:
 
 =======================  =============
 bearing RMS |F|          rel. diff
 =======================  =============
-planet_diff_1..3         +1.5e-5
-planet_enc_1..5          −1.2e-6..−2.0e-6
-input (carrier journal)  −1.1e-4
-output (carrier journal) −4.8e-4
-LSC differential         −9.0e-5
-LSC encased              +1.3e-5
+planet_diff_1..3         ≤ +2.7e-5
+planet_enc_1..5          ≤ 2.7e-5
+input (carrier journal)  +1.1e-3
+output (carrier journal) +2.0e-5
+LSC differential         −5.9e-4
+LSC encased              +8.2e-6
 =======================  =============
 
+(an earlier state, 81 iterations to 2.8e-7, gave −1.1e-4 / −4.8e-4 on the carrier journals; the
+exact answer on the carrier journals moves by ~0.5 % between stopping points -- GMRES on the frozen
+line set to a residual of 2.9e-7 gives −4.3e-3 / −2.2e-3 -- so at this tolerance the exact solver, not
+the transient, sets the carrier-journal figure; the time-domain residual in ``meta`` is the honest
+indicator)
 so within the issue's 1 % by orders of magnitude (the remaining differences are the step: 96 steps
 per mesh period, see the table in :mod:`mbs.solvers.transient`).
 """
