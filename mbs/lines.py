@@ -88,14 +88,11 @@ class Lines:
             shape = self.amps.shape[1:]
             return np.zeros(shape + (len(t),))
         t = np.asarray(t, float)
-        ar, ai = (self.amps.real, self.amps.imag) if self.amps.ndim == 1 else (self.amps.real.T, self.amps.imag.T)
-        out = np.empty(ar.shape[:-1] + (len(t),))
+        out = np.empty(self.amps.shape[1:] + (len(t),))
         # time chunks keep the (L, chunk) cos/sin tables near 32 MB whatever the line count
         chunk = max(256, int(2 ** 22 // max(len(self.freqs), 1)))
         for s0 in range(0, len(t), chunk):
-            arg = 2 * np.pi * np.outer(self.freqs, t[s0:s0 + chunk])
-            # Re(a·e^{iωt}) = Re a·cos − Im a·sin: two real products instead of one complex one
-            out[..., s0:s0 + chunk] = ar @ np.cos(arg) - ai @ np.sin(arg)
+            out[..., s0:s0 + chunk] = Phasors(self.freqs, t[s0:s0 + chunk]).evaluate(self.amps)
         return out
 
 
@@ -114,7 +111,8 @@ class Phasors:
         return 16 * n_lines * n_times
 
     def evaluate(self, amps: np.ndarray) -> np.ndarray:
-        """Time signal (T,) or (r, T) of amplitudes (L,) or (L, r) on these lines."""
+        """Time signal (T,) or (r, T) of amplitudes (L,) or (L, r) on these lines:
+        Re(a·e^{iωt}) = Re a·cos − Im a·sin, two real products instead of one complex one."""
         if amps.ndim == 1:
             return amps.real @ self.cos - amps.imag @ self.sin
         return amps.real.T @ self.cos - amps.imag.T @ self.sin

@@ -78,15 +78,11 @@ class Response:
         has them, else the stored array, else a numerical derivative of q̇."""
         rows = slice(None) if rows is None else rows
         if self.lines is not None:
-            from .lines import Lines
-            X = self.lines
-            return Lines(X.freqs, X.amps[:, rows]).derivative().derivative().evaluate(self.t)
+            return self.project(np.eye(self.system.n)[rows], 2)
         if self.qdd is not None:
             return self.qdd[rows]
         return np.gradient(self.qd[rows], self.t, axis=1)
 
     def dof(self, name: str) -> np.ndarray:
-        if self._q is None:
-            i = self.system.index(name)
-            return self.project(np.eye(1, self.system.n, i))[0]
-        return self.q[self.system.index(name)]
+        i = self.system.index(name)
+        return self.q[i] if self._q is not None else self.project(np.eye(1, self.system.n, i))[0]

@@ -188,8 +188,7 @@ class Results:
 
     def rms_resultant(self, name: str) -> float:
         """Paper Eq. 31 on the total bearing force (static load included) [N]."""
-        F = self.bearing[name]
-        return float(np.sqrt(np.mean(F[0] ** 2 + F[1] ** 2)))
+        return _rms_resultant(self.bearing[name])
 
     def rms_dynamic(self, name: str) -> float:
         """Paper Eq. 31 on the dynamic bearing force, its mean removed [N].
@@ -198,8 +197,7 @@ class Results:
         mean, although the shaft carries weight and gear reactions); the static part of the planet
         bearings (~50-70 kN here) would otherwise hide every dynamic trend of Figs 9-14."""
         F = self.bearing[name]
-        D = F - F.mean(axis=1, keepdims=True)
-        return float(np.sqrt(np.mean(D[0] ** 2 + D[1] ** 2)))
+        return _rms_resultant(F - F.mean(axis=1, keepdims=True))
 
     def lsc(self, stage: str) -> dict:
         out = {}
@@ -244,9 +242,9 @@ class Results:
             out["foundation_force_N"] = {"available": False, "method": self.foundation_method}
         else:
             F, B = self.foundation, self.into_case
-            dyn = lambda x: float(np.sqrt(np.mean(np.sum((x - x.mean(axis=1, keepdims=True)) ** 2, axis=0))))
+            dyn = lambda x: _rms_resultant(x - x.mean(axis=1, keepdims=True))  # noqa: E731
             out["foundation_force_N"] = {
-                **_ranges(F), "rms_resultant": float(np.sqrt(np.mean(F[0] ** 2 + F[1] ** 2))),
+                **_ranges(F), "rms_resultant": _rms_resultant(F),
                 "rms_dynamic": dyn(F), "method": self.foundation_method}
             out["transmissibility"] = {"bearings_to_foundation_rms_dynamic": dyn(F) / max(dyn(B), 1e-30),
                                        "force_into_structure_rms_dynamic_N": dyn(B)}
@@ -299,6 +297,11 @@ class Results:
     @staticmethod
     def load_summary(out_dir) -> dict:
         return json.loads((Path(out_dir) / "summary.json").read_text())
+
+
+def _rms_resultant(F: np.ndarray) -> float:
+    """Paper Eq. 31: RMS of the resultant of a (2, T) force history [N]."""
+    return float(np.sqrt(np.mean(F[0] ** 2 + F[1] ** 2)))
 
 
 def _ranges(F: np.ndarray) -> dict:

@@ -170,7 +170,7 @@ def straighten_invalid(nodes: np.ndarray, elems: np.ndarray) -> tuple[np.ndarray
 def node_pattern(elems: np.ndarray, n_nodes: int) -> sp.csr_matrix:
     """Node-to-node adjacency (CSR, sorted, both triangles) of the element connectivity:
     the block pattern shared by K (3x3 blocks) and the scalar mass matrix."""
-    ne, nn = elems.shape
+    nn = elems.shape[1]
     rows = np.repeat(elems, nn, axis=1).ravel()
     cols = np.tile(elems, (1, nn)).ravel()
     A = sp.csr_matrix((np.ones(len(rows), np.int8), (rows, cols)), shape=(n_nodes, n_nodes))
@@ -186,7 +186,6 @@ def _pattern_keys(pattern: sp.csr_matrix) -> np.ndarray:
 
 def _pattern_positions(keys: np.ndarray, n: int, elems: np.ndarray) -> np.ndarray:
     """Flat position in the pattern of every element node pair (a, b), (ne * nn * nn,)."""
-    nn = elems.shape[1]
     e64 = elems.astype(np.int64)
     pair = (e64[:, :, None] * n + e64[:, None, :]).ravel()
     return np.searchsorted(keys, pair)

@@ -199,7 +199,8 @@ def _craig_bampton(K: sp.csr_matrix, M: sp.csr_matrix, nodes: np.ndarray, master
         M_ss = (R.T @ (M[sl][:, sl] @ R)).toarray()
     del K_i, M_i
     # the rows the foundation-force and inertia recovery need, taken now so that K and M
-    # can go before the factorisation
+    # can go before the factorisation.  The support reaction on the body at the fixed DOFs f is
+    # r_f = K_fa u_a + M_fa u_a'' (u_f = 0, no load at f); the force ON the supports is -r_f
     support_rows = (_direction_sum(K, fixed_dofs, -1.0), _direction_sum(M, fixed_dofs, -1.0)) if len(fixed_dofs) else None
     inertia_rows = _direction_sum(M, None, 1.0)
     if full_matrices:
@@ -306,12 +307,12 @@ def _gram(A, V: list[np.ndarray]) -> np.ndarray:
     sizes = [B.shape[1] for B in V]
     off = np.concatenate([[0], np.cumsum(sizes)])
     out = np.empty((off[-1], off[-1]))
-    for j, Bj in enumerate(V):
-        for s in range(0, sizes[j], _COLUMN_BLOCK):
-            c = slice(s, min(s + _COLUMN_BLOCK, sizes[j]))
-            AB = A @ Bj[:, c]
-            cols = slice(off[j] + c.start, off[j] + c.stop)
-            with _blas_threads():     # no PARDISO call runs meanwhile
+    with _blas_threads():     # no PARDISO call runs meanwhile
+        for j, Bj in enumerate(V):
+            for s in range(0, sizes[j], _COLUMN_BLOCK):
+                c = slice(s, min(s + _COLUMN_BLOCK, sizes[j]))
+                AB = A @ Bj[:, c]
+                cols = slice(off[j] + c.start, off[j] + c.stop)
                 for i, Bi in enumerate(V[:j + 1]):          # upper block triangle; A is symmetric
                     out[off[i]:off[i + 1], cols] = Bi.T @ AB
     for j in range(len(V)):
@@ -324,8 +325,8 @@ def _direction_sum(A, rows, sign=1.0) -> sp.csc_matrix:
     """(3, n_dof): ``sign`` x the sum over the DOFs ``rows`` (None: all) of each global
     direction of the rows of A (DOF 3 i + d is direction d of node i)."""
     A = sp.csr_matrix(A)
-    sub = A if rows is None else A[np.asarray(rows, np.int64)]
     rows = np.arange(A.shape[0]) if rows is None else np.asarray(rows, np.int64)
+    sub = A if len(rows) == A.shape[0] else A[rows]
     D = sp.csr_matrix((np.full(len(rows), sign), (rows % 3, np.arange(len(rows)))), shape=(3, len(rows)))
     return (D @ sub).tocsc()
 
@@ -338,11 +339,6 @@ def _rows_times_basis(dA, interior, V, slave_maps) -> np.ndarray:
     for i, (sd, R) in enumerate(slave_maps):
         F[:, 6 * i:6 * i + 6] += dA[:, sd] @ R
     return F
-
-
-# The support reaction on the body at the fixed DOFs f is r_f = K_fa u_a + M_fa u_a'' (u_f = 0,
-# no load applied at f); the force on the supports is -r_f, summed per direction: hence the
-# sign -1 of the support rows in _craig_bampton.
 
 
 def expand(rb: ReducedBody, q: np.ndarray, n_dof: int) -> np.ndarray:

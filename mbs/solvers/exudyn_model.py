@@ -160,11 +160,11 @@ class CaseCondensation:
         Awu = np.hstack([Xwu["C"], Xwu["K"]])
         self.G = np.ascontiguousarray(np.hstack([R * lam - Xuw["K"], RC - Xuw["C"]]))   # on [q_pw, v_pw]
         self.Gu = R @ Awu                                                                # on [v_pu, u_p]
-        self.g0 = -R @ (Phi.T @ model.Fe[w])
+        self.Fw = Phi.T @ model.Fe[w]
+        self.g0 = -R @ self.Fw
         # the w-rows at the converged u: M_wu ü + C_wu u̇ + K_wu u (ü = β'δ_u, u̇ = u̇_p + γ'δ_u)
         self.Awu3 = np.ascontiguousarray(np.hstack([Xwu["M"], Xwu["C"], Xwu["K"]]))
         self.damping_rank = r
-        self.Fw = Phi.T @ model.Fe[w]
         self.Muw = Xuw["M"]
         self.cf = (1.0 - af) / (1.0 - am)
         # predictor rows [q_p, v_p, a_alg*] = Cp @ X, X = [q, v, a, a_alg] (modal w-state)
