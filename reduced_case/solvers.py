@@ -215,20 +215,28 @@ class _Basis:
 
 def _m_orth(X, M, basis: "_Basis | None" = None):
     """M-orthonormalise block X against the M-orthonormal ``basis`` (classical Gram-Schmidt,
-    two passes: "twice is enough"), then within itself.  Returns (X, M X)."""
+    two passes: "twice is enough"), then within itself.  Returns (X', M X', A, T) with
+    X' = (X − Q A) T, Q the basis: the coefficients the Lanczos identities below need."""
     MX = M @ X
     scale = np.einsum("ij,ij->j", X, MX).max()
+    A = None
     if basis is not None and basis.m:
         Q = basis.view
+        A = np.zeros((basis.m, X.shape[1]))
         for _ in range(2):
-            X -= Q @ (Q.T @ MX)
+            a = Q.T @ MX
+            X -= Q @ a
+            A += a
             MX = M @ X
     G = X.T @ MX
     G = 0.5 * (G + G.T)
     w, U = np.linalg.eigh(G)
     keep = w > 1e-10 * scale
     T = U[:, keep] / np.sqrt(w[keep])
-    return X @ T, MX @ T
+    return X @ T, MX @ T, A, T
+
+
+LAST_EIGEN: dict = {}    # diagnostics of the last lowest_modes call (rq_error, explicit_projection)
 
 
 def lowest_modes(K: sp.spmatrix, M: sp.spmatrix, solver: SPDSolver, f_max: float, block: int | None = None,
@@ -243,28 +251,53 @@ def lowest_modes(K: sp.spmatrix, M: sp.spmatrix, solver: SPDSolver, f_max: float
     leaves ~3e-4 in the vectors of the modes nearest the cutoff -- enough for a
     Craig-Bampton basis, whose accuracy is checked against the unreduced FE model in the
     tests (the frequencies themselves agree with ``tol = 1e-9`` to < 1e-9).
+
+    The projected stiffness QᵀKQ is built from the Lanczos identities (K X_raw = M Q_l for the
+    block just solved for) instead of products with K and the whole basis: one GEMM of the
+    basis fewer per step.  The Rayleigh quotients of the returned vectors are checked against
+    it (relative 1e-8; measured 1.5e-10 on the default shells) and the explicit projection is
+    used if they disagree.
     """
     n = K.shape[0]
     lam_max = (2 * np.pi * f_max) ** 2
     if os.environ.get("REDUCED_CASE_EIGEN") == "arpack":
         return _arpack_modes(K, M, solver, f_max)
-    p = min(block or (32 if n > 300_000 else 64), n // 4 + 1)
+    # block 32: fewer Krylov vectors than 64 for the same modes, so less Gram-Schmidt (default
+    # shells: 41k DOF 5.3 -> 4.1 s, 53k DOF 11.0 -> 9.4 s; 0.94 M DOF 256 vs 384 vectors for 39 modes)
+    p = min(block or 32, n // 4 + 1)
     K, M = parallel(K), parallel(M)
     rng = np.random.default_rng(12345)
     basis = _Basis(n, p)
     with _blas_threads():
-        X, MX = _m_orth(rng.standard_normal((n, p)), M)
+        X, MX, _, _ = _m_orth(rng.standard_normal((n, p)), M)
     Kr = np.zeros((0, 0))
     prev = np.zeros(0)
+    last = None                  # columns of the basis that the block just solved for spans
     while True:
-        X = solver.solve(MX)
+        Xraw = solver.solve(MX)
         with _blas_threads():
-            X, MX = _m_orth(X, M, basis)
-            KX = K @ X
-            C = basis.view.T @ KX
-            D = X.T @ KX
+            B0 = Xraw.T @ MX             # X_rawᵀ M Q_l (Q_l: the block solved for)
+            m0 = basis.m
+            X, MX, A, T = _m_orth(Xraw, M, basis)
+            # Rayleigh-Ritz without K: K X_raw = M Q_l, so with X = (X_raw − Q A) T and QᵀMQ = I
+            #   Qᵀ K X = (E − Kr A) T,  Xᵀ K X = Tᵀ (B0 − EᵀA − AᵀE + Aᵀ Kr A) T
+            # (E = QᵀM Q_l: the unit columns of Q_l in the basis, zero for the random start block)
+            if m0:
+                KrA = Kr @ A
+                E = np.zeros_like(A)             # Qᵀ M Q_l (m × p, Xraw has the columns of Q_l)
+                if last is not None:
+                    E[last] = np.eye(len(last))
+                C = (E - KrA) @ T
+                EtA = A[last] if last is not None else np.zeros((0, A.shape[1]))
+                D0 = B0 + A.T @ KrA
+                if last is not None:
+                    D0 -= EtA + EtA.T
+                D = T.T @ D0 @ T
+            else:
+                C, D = np.zeros((0, T.shape[1])), T.T @ B0 @ T
             Kr = np.block([[Kr, C], [C.T, 0.5 * (D + D.T)]])
             basis.append(X)
+            last = np.arange(m0, basis.m)
             w2 = np.linalg.eigvalsh(Kr)           # values only while iterating (vectors once, below)
         m_tot = Kr.shape[0]
         nw = int(np.sum(w2 <= lam_max))
@@ -279,6 +312,16 @@ def lowest_modes(K: sp.spmatrix, M: sp.spmatrix, solver: SPDSolver, f_max: float
     with _blas_threads():
         w2, Y = np.linalg.eigh(Kr)
         Phi = basis.view @ Y[:, :nw]
+        # the recurrence's Kr is checked against the Rayleigh quotients of the Ritz vectors
+        rq = np.einsum("ij,ij->j", Phi, K @ Phi)
+        LAST_EIGEN["rq_error"] = float(np.max(np.abs(rq - w2[:nw]) / w2[:nw])) if nw else 0.0
+        LAST_EIGEN["explicit_projection"] = LAST_EIGEN["rq_error"] > 1e-8
+        if LAST_EIGEN["explicit_projection"]:
+            Q = basis.view
+            Kr = Q.T @ (K @ Q)
+            w2, Y = np.linalg.eigh(0.5 * (Kr + Kr.T))
+            nw = int(np.sum(w2 <= lam_max))
+            Phi = Q @ Y[:, :nw]
     f = np.sqrt(np.abs(w2[:nw])) / (2 * np.pi)
     return f, Phi
 

@@ -357,3 +357,33 @@ def test_reduced_case_matches_the_unreduced_fe_model_with_the_paper_dashpots(tin
     # the reaction rows of the feet converge more slowly than the force summation
     _, eTr = errors(case.with_isolators(18, 7.3e6, 6.6e5, foundation="reaction"))
     assert eTr[0] > eT[0]
+
+
+@pytest.mark.parametrize("backend", ["splu", "pardiso"])
+def test_lowest_modes_equal_a_dense_eigensolution(backend):
+    """The block shift-invert Krylov with its K-free (Lanczos-identity) Rayleigh-Ritz against
+    scipy's dense generalized eigensolver on a 3D lattice pencil with a consistent-like mass:
+    every eigenvalue below the cutoff, to 1e-9 relative (the stopping rule is 1e-7 per step on
+    values converging quadratically), M-orthonormal vectors with small residuals."""
+    import scipy.linalg as sla
+    import scipy.sparse as sp
+
+    from reduced_case.solvers import LAST_EIGEN, SPDSolver, lowest_modes
+
+    m = 11
+    L = sp.diags([-np.ones(m - 1), 2.0 * np.ones(m), -np.ones(m - 1)], [-1, 0, 1])
+    I = sp.identity(m)
+    K = (sp.kron(sp.kron(L, I), I) + sp.kron(sp.kron(I, L), I) + sp.kron(sp.kron(I, I), L)).tocsr()
+    K = K + sp.diags(np.linspace(0.01, 0.05, m ** 3))                # grounded: SPD
+    Md = sp.diags([np.full(m - 1, 1 / 6), np.full(m, 2 / 3), np.full(m - 1, 1 / 6)], [-1, 0, 1])
+    M = sp.kron(sp.kron(Md, Md), Md).tocsr()
+    w_all = sla.eigh(K.toarray(), M.toarray(), eigvals_only=True)
+    f_all = np.sqrt(w_all) / (2 * np.pi)
+    f_cut = float(0.5 * (f_all[80] + f_all[81]))
+    f, Phi = lowest_modes(K, M, SPDSolver(K, backend=backend), f_cut)
+    assert len(f) == 81
+    assert not LAST_EIGEN["explicit_projection"], LAST_EIGEN   # the recurrence itself was right
+    np.testing.assert_allclose(f, f_all[:81], rtol=1e-9)
+    np.testing.assert_allclose(Phi.T @ (M @ Phi), np.eye(81), atol=1e-9)
+    res = np.linalg.norm(K @ Phi - (M @ Phi) * (2 * np.pi * f) ** 2, axis=0) / np.linalg.norm(K @ Phi, axis=0)
+    assert res.max() < 1e-3
