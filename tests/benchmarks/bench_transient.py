@@ -6,6 +6,7 @@ The Exudyn run is split into solves of ``TransientOptions.chunk_steps`` like :fu
 
     python tests/benchmarks/bench_transient.py [--case reduced|rigid|synthetic] [--periods 5]
         [--case-coupling condensed|full] [--case-force linear|user] [--rel-tol 1e-3] [--repeat 3] [--no-ivp]
+        [--floor]
 
 Targets (issue 4): ≤ 40 µs/step and ≥ 10× faster than solve_ivp.  ``reduced`` (the default) is
 ``reduced_case.default_case`` (cached in ~/.cache/marine-gearbox after its first build);
@@ -15,6 +16,16 @@ condensation, :class:`mbs.solvers.exudyn_model.CaseCondensation`); ``--case-forc
 condensed case as a force user function called every Newton iteration instead of the linear element
 set in the prestep call (``build_exudyn(case_force=...)``).  On a loaded machine quote the
 CPU medians: wall time then includes waiting for a core.
+
+``--floor`` also times two lower bounds of THIS model in Exudyn (see :func:`floor_run`).  Measured
+2026-12-12 (``--periods 20 --repeat 5``, CPU medians): reduced case 198 µs/step (min 152), frozen
+operators with a no-op prestep 30.5, the same plus only the per-step API calls with ready data 55.1;
+rigid case 56 (min 47), 13.2 and 38.8 (25 in a quieter run).  The real run adds 2.5 modified-Newton
+iterations per step (the stiffness changes under a Jacobian built once: 1 iteration when frozen), the
+mesh operators and the condensed case's update (≥ 1e5 multiply-adds over ~570 kB of constant
+matrices per step).  So ≤ 40 µs/step is below what Exudyn's Python interface allows for a stiffness
+that changes every step: the API calls that change it already cost 25–55 µs.  solve_ivp ratios in the
+same run: reduced 50× (BDF), 90× (Radau); rigid 8.7× (BDF), 16× (Radau).
 """
 from __future__ import annotations
 
@@ -84,6 +95,63 @@ def exudyn_run(system, n_steps: int, h: float, coupling: str, case_coupling: str
     return wall, cpu, model.n_calls / n_steps, em.info
 
 
+def floor_run(system, n_steps: int, h: float, variant: str):
+    """Lower bounds of the µs/step of this model in Exudyn, with the time-varying operators FROZEN at
+    their values at t = h (so generalized-α meets a constant linear system: one Newton iteration per
+    step, nothing computed in Python).  ``variant="cpp"``: a no-op prestep function (Exudyn's C++
+    step plus one Python crossing); ``"interface"``: the prestep makes exactly the Exudyn API calls a
+    time-varying run makes per step -- two fresh sparse ``MatrixContainer``s, three
+    ``SetObjectParameter`` on the time-varying element, one state read and one force-vector update
+    of the condensed case -- with ready, constant data.  The condensed case's constant stiffness −H
+    is zeroed (without its per-step force vector it would be a negative spring)."""
+    import exudyn as exu
+    opts = TransientOptions(initial="fourier", newton_rel_tol=TransientOptions().newton_rel_tol)
+    model = build_inertial_model(system)
+    _, qe, ve = _initial_state(system, model, opts)
+    em = build_exudyn(model, qe, ve, mode="prestep", step=h)
+    mbs, nu = em.mbs, model._nu
+    cs = em.case_slice
+    if em.case_object is not None:
+        z = exu.MatrixContainer()
+        z.SetWithDenseMatrix(np.zeros((cs.stop - cs.start,) * 2), useDenseMatrix=False)
+        mbs.SetObjectParameter(em.case_object, "stiffnessMatrix", z)
+    tv = mbs.GetObjectNumber("time_varying_couplings")
+    em.table.set_grid(0.0, n_steps * h, n_steps)
+    tK, tD = [a.copy() for a in em.table.triplets(h)]
+    fv = em.table.f.copy()
+    cvec = np.zeros(cs.stop - cs.start) if cs is not None else None
+    sd = mbs.systemData
+
+    def interface(m, t):
+        a = exu.MatrixContainer()
+        a.SetWithSparseMatrix(tK, numberOfRows=nu, numberOfColumns=nu, useDenseMatrix=False)
+        b = exu.MatrixContainer()
+        b.SetWithSparseMatrix(tD, numberOfRows=nu, numberOfColumns=nu, useDenseMatrix=False)
+        m.SetObjectParameter(tv, "stiffnessMatrix", a)
+        m.SetObjectParameter(tv, "dampingMatrix", b)
+        m.SetObjectParameter(tv, "forceVector", fv)
+        if cs is not None:
+            np.asarray(sd.GetODE2Coordinates())[cs]
+            m.SetObjectParameter(em.case_object, "forceVector", cvec)
+        return True
+
+    mbs.SetPreStepUserFunction(interface if variant == "interface" else (lambda m, t: True))
+
+    def solve():
+        done = 0
+        while done < n_steps:
+            n = min(opts.chunk_steps, n_steps - done)
+            st = simulation_settings(h, n, done * h, opts.steps_per_sample * h)
+            st.timeIntegration.newton.relativeTolerance = opts.newton_rel_tol
+            st.timeIntegration.newton.absoluteTolerance = opts.newton_abs_tol
+            mbs.SolveDynamic(st, solverType=exu.DynamicSolverType.GeneralizedAlpha, updateInitialValues=True,
+                             storeSolver=False, showHints=False)
+            done += n
+
+    wall, cpu, _ = _timed(solve)
+    return wall, cpu
+
+
 def ivp_run(system, t_end: float, method: str):
     opts = TransientOptions(initial="fourier")
     model = build_inertial_model(system)
@@ -121,6 +189,8 @@ def main():
     ap.add_argument("--rel-tol", type=float, default=TransientOptions().newton_rel_tol)
     ap.add_argument("--steps-per-period", type=int, default=None, help="default: the TransientOptions step")
     ap.add_argument("--no-ivp", action="store_true", help="skip solve_ivp")
+    ap.add_argument("--floor", action="store_true",
+                    help="also time the frozen-operator lower bounds (C++ step alone; + the per-step API calls)")
     a = ap.parse_args()
     system = system_for(a.case)
     f1 = max(m.f_mesh for m in system.meshes)
@@ -140,6 +210,13 @@ def main():
           f"wall, {1e6 * ex_cpu / n_steps:.1f} µs/step CPU (min CPU {1e6 * min(r[1] for r in ex) / n_steps:.1f}), "
           f"{ex[0][2]:.2f} Python calls/step")
     print(f"  target <= 40 µs/step: {'met' if ex_cpu / n_steps <= 40e-6 else 'NOT met'} (CPU median)")
+    if a.floor:
+        for variant, label in (("cpp", "frozen operators, no-op prestep (C++ step + one crossing)"),
+                               ("interface", "frozen operators + the per-step Exudyn API calls, ready data")):
+            runs = [floor_run(system, n_steps, h, variant) for _ in range(a.repeat)]
+            c = statistics.median(r[1] for r in runs)
+            print(f"  floor, {label}: median {1e6 * c / n_steps:.1f} µs/step CPU "
+                  f"({100 * c / ex_cpu:.0f} % of the real run)")
     if a.no_ivp:
         return
     for method in ("BDF", "Radau"):
