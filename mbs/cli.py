@@ -222,7 +222,10 @@ def isolator_map(config: Optional[Path] = CONFIG, out: Path = OUT,
 def reduce(source: Optional[Path] = typer.Argument(None, help="geometry TOML (or a TOML with an [stl] table "
                                                    "for STL surfaces) or mesh file (.msh, .inp, .npz); default: the twin-layer case"),
            out: Path = OUT, vtk: bool = typer.Option(False, help="write mode shapes as .vtu"),
-           mesh_size: Optional[str] = typer.Option(None, help="mesh size, e.g. '25 mm' or 0.025 (m)")):
+           mesh_size: Optional[str] = typer.Option(None, help="mesh size, e.g. '25 mm' or 0.025 (m)"),
+           cutoff: Optional[str] = typer.Option(None, help="superelement cutoff, e.g. '2917 Hz' (default 1.5 f1)"),
+           isolator_counts: Optional[str] = typer.Option(None, help="isolator counts the shells get candidate seats "
+                                                         "for, e.g. '3,6,9,12,15,18' (default 3..18)")):
     """Mesh → FE matrices → Craig-Bampton reduced case file (reduced_case/)."""
     with _guard():
         from reduced_case.cli import reduce_command
@@ -230,7 +233,7 @@ def reduce(source: Optional[Path] = typer.Argument(None, help="geometry TOML (or
         size = to_si(mesh_size, "length", "--mesh-size") if mesh_size else None
         if size is not None and size <= 0:
             raise ConfigError("--mesh-size: must be > 0")
-        path = reduce_command(source, out, vtk=vtk, mesh_size_m=size)
+        path = reduce_command(source, out, vtk=vtk, mesh_size_m=size, cutoff_Hz=cutoff, isolator_counts=isolator_counts)
     typer.echo(f"wrote {path}")
 
 

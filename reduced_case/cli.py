@@ -105,7 +105,7 @@ def _stl_mesh(d: dict, base: Path, mesh_size_m: float | None, progress=None):
 
 def reduce_command(source: Path | None, out: Path, vtk: bool = False, mesh_size_m: float | None = None,
                    n_isolators: int = 18, k_radial="7.3e6 N/m", c_radial="6.6e5 N*s/m",
-                   cutoff_Hz: float | str | None = None) -> Path:
+                   cutoff_Hz: float | str | None = None, isolator_counts=None) -> Path:
     """Geometry TOML, STL-import TOML, mesh file or nothing (default case) -> reduced-case ``.npz``.
 
     Progress bars on meshing, assembly, factorisation and eigen solve.  Returns the file
@@ -113,14 +113,16 @@ def reduce_command(source: Path | None, out: Path, vtk: bool = False, mesh_size_
     with the foundation-force rows).  With ``vtk`` also writes ``out/modes.vtu`` (mode shapes
     of the coupled case, for ParaView; the shells are then reduced once with their bases).
     ``cutoff_Hz`` (or ``cutoff`` in the TOML): superelement cutoff [Hz], default 2917 Hz.
-    Atomic writes: no partial files on error.
+    ``isolator_counts`` (or ``isolator_counts`` in the TOML): the isolator counts the shells get
+    candidate seats for (default all of 3..18: 102 seats per row; e.g. [3, 6, 9, 12, 15, 18]: 36);
+    ``n_isolators`` must be one of them.  Atomic writes: no partial files on error.
     """
     import tempfile
 
     from .case_file import DEFAULT_MESH, DEFAULT_MESH_SIZE, default_geometry, shells_for_mesh
     from .geometry import CaseGeometry, build_mesh
     from .mesh_io import load_npz, read_mesh
-    from .substructure import DEFAULT_CUTOFF_HZ, Layout
+    from .substructure import ALL_COUNTS, DEFAULT_CUTOFF_HZ, Layout, check_counts
 
     out = Path(out)
     if out.exists() and not out.is_dir():
@@ -139,6 +141,17 @@ def reduce_command(source: Path | None, out: Path, vtk: bool = False, mesh_size_
     cutoff_Hz = DEFAULT_CUTOFF_HZ if cutoff_Hz is None else _si(cutoff_Hz, "frequency", "cutoff")
     if not cutoff_Hz > 0:
         raise ConfigError(f"cutoff: must be > 0 Hz, got {cutoff_Hz!r}")
+    if isolator_counts is None:
+        isolator_counts = d.get("isolator_counts", ALL_COUNTS)
+    if isinstance(isolator_counts, str):
+        isolator_counts = [c for c in isolator_counts.replace(",", " ").split()]
+        try:
+            isolator_counts = [float(c) for c in isolator_counts]
+        except ValueError:
+            raise ConfigError(f"isolator_counts: integers in 3..18 expected, got {isolator_counts!r}") from None
+    isolator_counts = check_counts(isolator_counts)
+    if n_isolators not in isolator_counts:
+        raise ConfigError(f"n_isolators: {n_isolators} is not in isolator_counts {list(isolator_counts)}")
     prov = {}
     with _progress_ui() as ui:
         tmesh = ui.add_task("meshing", total=1, info="")
@@ -173,6 +186,7 @@ def reduce_command(source: Path | None, out: Path, vtk: bool = False, mesh_size_
             layout = Layout.infer(mesh)
             ui.update(tmesh, completed=1, info=f"{src.name}: {mesh.n_nodes} nodes")
             prov["source"] = src.name
+        layout = layout.with_counts(isolator_counts)
         order = ["assembly", "factorisation", "eigen solve", "static modes + projection"]
         tasks = {ph: ui.add_task(ph, total=2, info="") for ph in order}
         phase_of = {"assemble": "assembly", "factorise": "factorisation", "eigen": "eigen solve",
@@ -270,6 +284,8 @@ def main(argv=None) -> int:
     r.add_argument("--vtk", action="store_true")
     r.add_argument("--mesh-size", default=None)
     r.add_argument("--cutoff", default=None, help="superelement cutoff, Hz or unit string (default 2917 Hz)")
+    r.add_argument("--isolator-counts", default=None,
+                   help="isolator counts to give candidate seats, e.g. '3,6,9,12,15,18' (default 3..18)")
     a = ap.parse_args(argv)
     try:
         if a.cmd == "mesh":
@@ -288,7 +304,7 @@ def main(argv=None) -> int:
                 make_default_mesh(a.out, h, a.order, geometry=g)
             print(f"wrote {a.out} in {time.perf_counter() - t:.1f} s")
         else:
-            p = reduce_command(a.source, a.out, a.vtk, a.mesh_size, cutoff_Hz=a.cutoff)
+            p = reduce_command(a.source, a.out, a.vtk, a.mesh_size, cutoff_Hz=a.cutoff, isolator_counts=a.isolator_counts)
             print(f"wrote {p}")
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)

@@ -35,13 +35,53 @@ def _pardiso_lib():
         return None
 
 
-class SPDSolver:
-    """Factor a sparse symmetric positive definite matrix once, solve many right-hand sides."""
+def _physical_memory_bytes() -> int:
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):  # pragma: no cover
+        return 16 * 1024 ** 3
 
-    def __init__(self, A: sp.spmatrix, name: str = "K", backend: str | None = None):
+
+def factor_memory_budget_bytes() -> int:
+    """In-core budget for one PARDISO factor: ``REDUCED_CASE_FACTOR_MEMORY_GB`` or 40 % of the
+    physical memory (9.6 GB on a 24 GiB machine).  Rule: the factor is the largest array of a
+    reduction, the eigen basis, the stiffness and mass and the attachment blocks need about as much
+    again at paper scale (measured: 13.0 GB peak with a 7 GB inner-shell factor)."""
+    v = os.environ.get("REDUCED_CASE_FACTOR_MEMORY_GB")
+    if v:
+        try:
+            gb = float(v)
+        except ValueError:
+            raise ConfigError(f"REDUCED_CASE_FACTOR_MEMORY_GB: a number of GB expected, got {v!r}") from None
+        if not gb > 0:
+            raise ConfigError(f"REDUCED_CASE_FACTOR_MEMORY_GB: must be > 0, got {v!r}")
+        return int(gb * 1024 ** 3)
+    return int(0.4 * _physical_memory_bytes())
+
+
+class SPDSolver:
+    """Factor a sparse symmetric positive definite matrix once, solve many right-hand sides.
+
+    ``out_of_core`` (PARDISO only): ``"auto"`` (default, or ``REDUCED_CASE_OUT_OF_CORE`` =
+    auto/always/never) keeps the factor in memory unless PARDISO's own estimate after the
+    analysis exceeds :func:`factor_memory_budget_bytes`; then the factor goes to files in a
+    private temporary folder (MKL's out-of-core mode, iparm[59] = 2, at most
+    ``MKL_PARDISO_OOC_MAX_CORE_SIZE`` = 2000 MB in memory) which :meth:`free` deletes.  Solves
+    then read the factor back: fast while the OS keeps the files cached, disk-bound otherwise."""
+
+    def __init__(self, A: sp.spmatrix, name: str = "K", backend: str | None = None, out_of_core: str | bool | None = None):
         A = sp.csr_matrix(A)
         self.n = A.shape[0]
         self.name = name
+        if out_of_core is None:
+            out_of_core = os.environ.get("REDUCED_CASE_OUT_OF_CORE", "auto")
+        out_of_core = {True: "always", False: "never"}.get(out_of_core, out_of_core)
+        if out_of_core not in ("auto", "always", "never"):
+            raise ConfigError(f"out_of_core: {out_of_core!r}; choose auto, always or never")
+        self._ooc_mode = out_of_core
+        self.out_of_core = False
+        self._ooc_dir = None
+        self.factor_memory_estimate = None
         backend = backend or os.environ.get("REDUCED_CASE_SOLVER") or ("pardiso" if self.n > 3000 else "splu")
         self._w = None
         if backend == "pardiso":
@@ -81,7 +121,20 @@ class SPDSolver:
         ip[34] = 1   # zero-based indexing
         self._iparm = ip
         self._mkl = w._mkl_pardiso
-        err = self._call(12, np.zeros((self.n, 1)))[1]
+        err = self._call(11, np.zeros((self.n, 1)))[1]
+        if err == 0:
+            # PARDISO's estimate of the in-core memory after the analysis (iparm[15] + iparm[16], KB)
+            self.factor_memory_estimate = 1024 * int(ip[15] + ip[16])
+            if self._ooc_mode == "always" or (self._ooc_mode == "auto"
+                                              and self.factor_memory_estimate > factor_memory_budget_bytes()):
+                import tempfile
+                self._ooc_dir = tempfile.mkdtemp(prefix="pardiso-ooc-")
+                os.environ["MKL_PARDISO_OOC_PATH"] = self._ooc_dir + os.sep
+                os.environ.setdefault("MKL_PARDISO_OOC_MAX_CORE_SIZE", "2000")
+                os.environ["MKL_PARDISO_OOC_KEEP_FILE"] = "1"
+                ip[59] = 2
+                self.out_of_core = True
+            err = self._call(22, np.zeros((self.n, 1)))[1]
         if err == -4 or err == -7:
             raise SingularStiffness(f"{self.name}: singular (or indefinite) stiffness matrix -- the body is not fully constrained")
         if err != 0:
@@ -106,6 +159,10 @@ class SPDSolver:
         if self.backend == "pardiso" and self._w is not None:
             self._call(-1, np.zeros((self.n, 1)))
             self._w = None
+        if self._ooc_dir is not None:
+            import shutil
+            shutil.rmtree(self._ooc_dir, ignore_errors=True)
+            self._ooc_dir = None
 
     def __del__(self):
         try:

@@ -4,7 +4,9 @@ Level 1 (once per mesh): the inner shell (masters = 7 bores, RBE2) and the outer
 (bolt holes fixed) are Craig-Bampton reduced separately, each with residual attachment
 modes on every *candidate* isolator seat.  The candidate seats are the union over
 N = 3..18 of the evenly spaced positions ``phase + 2 pi k / N`` on each isolator row
-(102 angles per row), so every allowed isolator count is available.
+(102 angles per row), so every allowed isolator count is available; ``Layout.counts`` (the
+``isolator_counts`` option) restricts them to the counts a study needs -- e.g. 36 seats for
+3, 6, ..., 18 -- and the attachment solves and the projection shrink with them.
 
 Level 2 (per isolator count and stiffness, dense, tens of milliseconds): pick the reduced
 coordinates of the N used seats, add the isolator springs/dampers between the seat
@@ -64,17 +66,32 @@ F_DIFF_MESH = 1944.4        # Hz, differential-stage mesh frequency f1
 DEFAULT_CUTOFF_HZ = 1.5 * F_DIFF_MESH   # superelement modes kept up to 2917 Hz
 LEVEL1_FACTOR = 1.25        # level-1 shells keep modes up to 1.25x the superelement cutoff
 N_MIN, N_MAX = 3, 18
+ALL_COUNTS = tuple(range(N_MIN, N_MAX + 1))   # isolator counts whose seats the shells carry by default
 MASTER_ORDER = ("in", "out", "m1", "m2", "m3", "m4", "m5")
 
 
 @lru_cache(maxsize=None)
-def candidate_fractions(n_min=N_MIN, n_max=N_MAX) -> tuple[Fraction, ...]:
-    return tuple(sorted({Fraction(k, n) for n in range(n_min, n_max + 1) for k in range(n)}))
+def candidate_fractions(counts: tuple[int, ...] = ALL_COUNTS) -> tuple[Fraction, ...]:
+    """Seat angles (fractions of a turn) of N evenly spaced isolators, united over N in ``counts``:
+    102 for 3..18, 36 for (3, 6, 9, 12, 15, 18)."""
+    return tuple(sorted({Fraction(k, n) for n in counts for k in range(n)}))
+
+
+def check_counts(counts, field: str = "isolator_counts") -> tuple[int, ...]:
+    """Validated, sorted isolator counts (integers in 3..18, at least one)."""
+    try:
+        out = tuple(sorted({int(c) for c in counts}))
+        ok = all(float(c) == int(c) and not isinstance(c, bool) for c in counts)
+    except (TypeError, ValueError):
+        out, ok = (), False
+    if not ok or not out or not all(N_MIN <= c <= N_MAX for c in out):
+        raise ConfigError(f"{field}: must be a non-empty list of integers in {N_MIN}..{N_MAX}, got {counts!r}")
+    return out
 
 
 @lru_cache(maxsize=None)
-def _seat_index(n: int, n_rows: int) -> np.ndarray:
-    fr = candidate_fractions()
+def _seat_index(n: int, n_rows: int, counts: tuple[int, ...] = ALL_COUNTS) -> np.ndarray:
+    fr = candidate_fractions(counts)
     pos = {f: i for i, f in enumerate(fr)}
     return np.array([r * len(fr) + pos[Fraction(k, n)] for r in range(n_rows) for k in range(n)])
 
@@ -90,28 +107,41 @@ class Layout:
     rows_x: tuple[float, ...]
     phase: float
     patch_radius: float
+    counts: tuple[int, ...] = ALL_COUNTS   # isolator counts the candidate seats serve (fewer = cheaper level 1)
 
     def seats(self) -> list[tuple[float, float]]:
         """Candidate seats (x, angle): rows x candidate angles."""
-        return [(x, self.phase + 2 * math.pi * float(fr)) for x in self.rows_x for fr in candidate_fractions()]
+        return [(x, self.phase + 2 * math.pi * float(fr)) for x in self.rows_x for fr in candidate_fractions(self.counts)]
 
     def seat_index(self, n: int) -> np.ndarray:
         """Indices into :meth:`seats` of ``n`` evenly spaced isolators on every row."""
-        return _seat_index(int(n), len(self.rows_x))
+        if int(n) not in self.counts:
+            raise ConfigError(f"n_isolators: {n} has no seats in these reduced shells (reduced for isolator_counts "
+                              f"{list(self.counts)}); reduce again with {n} in isolator_counts")
+        return _seat_index(int(n), len(self.rows_x), self.counts)
 
     def seat_angles(self, idx) -> list[float]:
-        fr = candidate_fractions()
+        fr = candidate_fractions(self.counts)
         return [self.phase + 2 * math.pi * float(fr[i % len(fr)]) for i in idx]
 
+    def with_counts(self, counts) -> "Layout":
+        from dataclasses import replace
+
+        return replace(self, counts=check_counts(counts))
+
     def to_dict(self) -> dict:
-        return dict(master_names=list(self.master_names), master_xyz=np.asarray(self.master_xyz).tolist(),
-                    seat_radius_inner=self.seat_radius_inner, seat_radius_outer=self.seat_radius_outer,
-                    rows_x=list(self.rows_x), phase=self.phase, patch_radius=self.patch_radius)
+        d = dict(master_names=list(self.master_names), master_xyz=np.asarray(self.master_xyz).tolist(),
+                 seat_radius_inner=self.seat_radius_inner, seat_radius_outer=self.seat_radius_outer,
+                 rows_x=list(self.rows_x), phase=self.phase, patch_radius=self.patch_radius)
+        if self.counts != ALL_COUNTS:     # the default stays out: cache keys of existing shells unchanged
+            d["counts"] = list(self.counts)
+        return d
 
     @classmethod
     def from_dict(cls, d) -> "Layout":
         return cls(tuple(d["master_names"]), np.array(d["master_xyz"], float), float(d["seat_radius_inner"]),
-                   float(d["seat_radius_outer"]), tuple(d["rows_x"]), float(d["phase"]), float(d["patch_radius"]))
+                   float(d["seat_radius_outer"]), tuple(d["rows_x"]), float(d["phase"]), float(d["patch_radius"]),
+                   tuple(int(c) for c in d.get("counts", ALL_COUNTS)))
 
     @classmethod
     def from_geometry(cls, g) -> "Layout":

@@ -122,3 +122,16 @@ def test_stl_import_end_to_end(tmp_path):
     toml.write_text(toml.read_text().replace(f"radius = {Ri + gap}\n", "radius = 0.9\n"))
     with pytest.raises(ConfigError, match="seat_outer"):
         reduce_command(toml, tmp_path / "bad")
+
+
+@pytest.mark.parametrize("counts, n, msg", [("2,3", 18, "isolator_counts: must be a non-empty list of integers in 3..18"),
+                                             ("3,x", 18, "isolator_counts: integers in 3..18 expected"),
+                                             ("3,6,9", 18, r"n_isolators: 18 is not in isolator_counts \[3, 6, 9\]")])
+def test_reduce_bad_isolator_counts(tmp_path, capsys, counts, n, msg):
+    with pytest.raises(ConfigError, match=msg):
+        reduce_command(None, tmp_path / "out", isolator_counts=counts, n_isolators=n)
+    assert not (tmp_path / "out").exists()
+    assert main(["reduce", "--out", str(tmp_path / "o2"), "--isolator-counts", counts]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: isolator_counts") or err.startswith("error: n_isolators")
+    assert len(err.splitlines()) == 1 and not (tmp_path / "o2").exists()

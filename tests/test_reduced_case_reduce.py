@@ -4,6 +4,7 @@ The mesh (12 cm elements, Tet10) and cutoff (800 Hz) are small so the whole modu
 in well under a minute; the same code runs the default and paper-scale meshes.
 """
 import math
+import os
 
 import numpy as np
 import pytest
@@ -387,3 +388,70 @@ def test_lowest_modes_equal_a_dense_eigensolution(backend):
     np.testing.assert_allclose(Phi.T @ (M @ Phi), np.eye(81), atol=1e-9)
     res = np.linalg.norm(K @ Phi - (M @ Phi) * (2 * np.pi * f) ** 2, axis=0) / np.linalg.norm(K @ Phi, axis=0)
     assert res.max() < 1e-3
+
+
+def test_isolator_count_subset_of_seats(tiny):
+    """Shells reduced with seats for a subset of counts only: fewer attachment DOFs, the same
+    superelement as the direct reduction for a count in the subset (0.5 %, as the full set),
+    and a clear error for a count without seats."""
+    from reduced_case.substructure import candidate_fractions, check_counts
+
+    g, mesh, layout, case = tiny
+    sub_layout = layout.with_counts([6, 3, 12])
+    assert len(candidate_fractions(sub_layout.counts)) == 12 and len(layout.seats()) == 102
+    sub = TwinLayerCase.from_mesh(mesh, sub_layout, cutoff_Hz=CUT, level1_factor=1.5)
+    assert sub.inner.n_attach == 3 * 12 < case.inner.n_attach == 3 * 102
+    iso = Isolators.make(12, 7.3e6, 6.6e5)
+    se = sub.with_isolators(12, 7.3e6, 6.6e5)
+    sed, _ = direct_superelement(mesh, layout, iso, cutoff_Hz=CUT)
+    below = sed.frequencies_Hz < CUT
+    err = np.abs(se.frequencies_Hz[:below.sum()] / sed.frequencies_Hz[below] - 1)
+    assert err.max() < 5e-3, err.max()
+    om = 2 * np.pi * np.array([50.0, F_ENCASED_MESH])
+    dofs = ["in.Y", "out.Z", "m2.Y"]
+    H, Hd = _frf(se, om, dofs), _frf(sed, om, dofs)
+    assert np.abs(np.diagonal(H, axis1=1, axis2=2) / np.diagonal(Hd, axis1=1, axis2=2) - 1).max() < 5e-3
+    with pytest.raises(ConfigError, match=r"n_isolators: 9 has no seats .*isolator_counts \[3, 6, 12\]"):
+        sub.with_isolators(9)
+    for bad in ([], [2, 3], [3.5], "abc", [19]):
+        with pytest.raises(ConfigError, match="isolator_counts: must be a non-empty list of integers in 3..18"):
+            check_counts(bad)
+    assert Layout.from_dict(sub_layout.to_dict()).counts == (3, 6, 12)
+    assert "counts" not in layout.to_dict()          # default layouts keep their cache keys
+
+
+def test_out_of_core_factor_equals_in_core(tmp_path, monkeypatch):
+    """MKL PARDISO's out-of-core mode (forced here; "auto" chooses it above the memory budget):
+    same solutions as the in-core factor, its files in a private folder that free() removes."""
+    import glob
+
+    import scipy.sparse as sp
+
+    from reduced_case.solvers import SPDSolver, factor_memory_budget_bytes
+
+    m = 16
+    L = sp.diags([-np.ones(m - 1), 2.0 * np.ones(m), -np.ones(m - 1)], [-1, 0, 1])
+    I = sp.identity(m)
+    K = (sp.kron(sp.kron(L, I), I) + sp.kron(sp.kron(I, L), I) + sp.kron(sp.kron(I, I), L) + 0.01 * sp.identity(m ** 3)).tocsr()
+    B = np.random.default_rng(3).standard_normal((m ** 3, 5))
+    monkeypatch.setenv("TMPDIR", str(tmp_path))
+    import tempfile
+    monkeypatch.setattr(tempfile, "tempdir", None)
+    ref = SPDSolver(K, backend="pardiso", out_of_core="never")
+    ooc = SPDSolver(K, backend="pardiso", out_of_core="always")
+    assert ooc.out_of_core and not ref.out_of_core and ref.factor_memory_estimate > 0
+    files = glob.glob(str(tmp_path / "pardiso-ooc-*" / "*"))
+    assert files and sum(os.path.getsize(f) for f in files) >= 8 * 0.9 * ooc.nnz_factor   # the factor is on disk
+    np.testing.assert_allclose(ooc.solve(B), ref.solve(B), rtol=1e-10, atol=1e-12)
+    ooc.free()
+    assert not glob.glob(str(tmp_path / "pardiso-ooc-*"))
+    monkeypatch.setenv("REDUCED_CASE_FACTOR_MEMORY_GB", "1e-6")     # auto: over budget -> out of core
+    assert factor_memory_budget_bytes() == int(1e-6 * 1024 ** 3)
+    auto = SPDSolver(K, backend="pardiso")
+    assert auto.out_of_core
+    auto.free()
+    monkeypatch.setenv("REDUCED_CASE_FACTOR_MEMORY_GB", "lots")
+    with pytest.raises(ConfigError, match="REDUCED_CASE_FACTOR_MEMORY_GB"):
+        SPDSolver(K, backend="pardiso")
+    with pytest.raises(ConfigError, match="out_of_core: 'sometimes'"):
+        SPDSolver(K, backend="pardiso", out_of_core="sometimes")
