@@ -216,6 +216,9 @@ def _craig_bampton(K: sp.csr_matrix, M: sp.csr_matrix, nodes: np.ndarray, master
     t = time.perf_counter()
     solver = SPDSolver(K_ii, name=f"{name} stiffness (fixed interface)")
     tm["factorise"] = time.perf_counter() - t
+    if progress:
+        progress("factorised", dict(out_of_core=bool(getattr(solver, "out_of_core", False)),
+                                    factor_GB=round(8 * getattr(solver, "nnz_factor", 0) / 1e9, 2)))
     t = time.perf_counter()
     Psi = -solver.solve(K_is) if nb else np.zeros((len(interior), 0))
     tm["constraint_modes"] = time.perf_counter() - t

@@ -35,6 +35,9 @@ def _pardiso_lib():
         return None
 
 
+_USER_OOC_CORE = os.environ.get("MKL_PARDISO_OOC_MAX_CORE_SIZE")   # MB; if the user set it, it stays
+
+
 def _physical_memory_bytes() -> int:
     try:
         return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
@@ -65,8 +68,9 @@ class SPDSolver:
     ``out_of_core`` (PARDISO only): ``"auto"`` (default, or ``REDUCED_CASE_OUT_OF_CORE`` =
     auto/always/never) keeps the factor in memory unless PARDISO's own estimate after the
     analysis exceeds :func:`factor_memory_budget_bytes`; then the factor goes to files in a
-    private temporary folder (MKL's out-of-core mode, iparm[59] = 2, at most
-    ``MKL_PARDISO_OOC_MAX_CORE_SIZE`` = 2000 MB in memory) which :meth:`free` deletes.  Solves
+    private temporary folder (MKL's out-of-core mode, iparm[59] = 2, with half the in-core
+    estimate, at most the budget, in memory: ``MKL_PARDISO_OOC_MAX_CORE_SIZE``) which :meth:`free`
+    deletes.  Solves
     then read the factor back: fast while the OS keeps the files cached, disk-bound otherwise."""
 
     def __init__(self, A: sp.spmatrix, name: str = "K", backend: str | None = None, out_of_core: str | bool | None = None):
@@ -130,13 +134,26 @@ class SPDSolver:
                 import tempfile
                 self._ooc_dir = tempfile.mkdtemp(prefix="pardiso-ooc-")
                 os.environ["MKL_PARDISO_OOC_PATH"] = self._ooc_dir + os.sep
-                os.environ.setdefault("MKL_PARDISO_OOC_MAX_CORE_SIZE", "2000")
+                # in-memory part of the out-of-core factor: half PARDISO's in-core estimate (MKL
+                # needs its largest fronts in memory: 2000 MB gave error -2 at 1.6 M DOF), at most
+                # the budget, at least MKL's default 2000 MB; MKL_PARDISO_OOC_MAX_CORE_SIZE set by
+                # the user (MB) wins
+                if _USER_OOC_CORE is None:
+                    core = max(2000 * 2 ** 20, min(factor_memory_budget_bytes(), self.factor_memory_estimate // 2))
+                    os.environ["MKL_PARDISO_OOC_MAX_CORE_SIZE"] = str(int(core // 2 ** 20))
                 os.environ["MKL_PARDISO_OOC_KEEP_FILE"] = "1"
                 ip[59] = 2
                 self.out_of_core = True
             err = self._call(22, np.zeros((self.n, 1)))[1]
+        if err != 0:          # no phase -1 after a failed factorisation (MKL crashes there)
+            self._w = None
+            self.free()
         if err == -4 or err == -7:
             raise SingularStiffness(f"{self.name}: singular (or indefinite) stiffness matrix -- the body is not fully constrained")
+        if err == -2:
+            raise MemoryError(f"{self.name}: not enough memory for the PARDISO factor (estimate "
+                              f"{(self.factor_memory_estimate or 0) / 1e9:.1f} GB in core, out of core: {self.out_of_core}); "
+                              "lower REDUCED_CASE_FACTOR_MEMORY_GB or use a coarser mesh")
         if err != 0:
             raise RuntimeError(f"PARDISO factorisation of {self.name} failed with error {err}")
         self.nnz_factor = int(ip[17])

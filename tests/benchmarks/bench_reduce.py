@@ -14,15 +14,26 @@ seats as interfaces, then 18 isolators assembled), printing nodes, DOFs, each ph
 the peak memory; the cutoff defaults to 800 Hz there (see the printed note).  ``--direct``:
 single-level Craig-Bampton of the whole case with the 18 isolators, as in the paper.
 
-Measured here (2 cores, 24 GiB; 2026-12-12):
-  default, cold (geometry -> file): 36.8 s, peak 1.4 GB (48.9 s before the pattern assembly and
-    the blockwise projection); eigen solves 20.6 s of it (234 + 141 level-1 modes).
-  paper scale, h = 15 mm, 853,425 nodes, 485,432 Tet10: mesh 21 s, read 4 s; inner shell
-    (940,884 interior DOF) 195 s -- assembly 15, factor 34 (PARDISO nnz(L) 6.7e8, ~7 GB), constraint
-    + eigen + inertia 54, 306 seat attachment modes 33, projection 39; peak 13.0 GB.  Outer shell
-    (1,600,233 DOF): assembly 31 s, factor 135 s, then RSS passed 20.5 GB in its eigen solve and the
-    run was stopped.  Targets (<= 5 min, <= 14 GB) are NOT met: the two shells' PARDISO factors
-    alone take ~170 s and the outer's ~13 GB.  ``--level2``: median and minimum time of ``TwinLayerCase.with_isolators`` on the
+Measured here (2 cores, 24 GiB; 2026-12-12, third session; no thread variables set, as a user runs it):
+  default, cold (geometry -> file): 24.8 s and 24.7 s (26.2 / 27.3 s with OMP_NUM_THREADS=1), peak
+    1.4 GB -- target <= 30 s met; the eigen solves are 13 s of it (K-free Rayleigh-Ritz + block 32:
+    interleaved medians 7.64 -> 5.68 s and 14.13 -> 11.28 s for the two shells).  Earlier: 36.8 s,
+    48.9 s before the pattern assembly and the blockwise projection.
+  paper scale, h = 15 mm, 853,425 nodes, 485,432 Tet10, --mesh reused (meshing 21 s apart):
+    all 102 seats per row: 546 s, peak 13.07 GB (in the inner shell's projection).  Inner shell
+    (940,884 DOF, factor 5.4 GB in core) 165 s: assembly 13, factor 48, eigen 41 (46 modes),
+    attachment modes 31 (306), projection 33.  Outer shell (1,600,233 DOF, factor 8.9 GB OUT OF
+    CORE: PARDISO's in-core estimate exceeded the 9.6 GB budget) 340 s: assembly 20, factor 129,
+    eigen 96 (39 modes), attachment modes 66, projection 45.
+    --counts 3,6,9,12,15,18 (36 seats): 511 s, peak 12.39 GB, same superelement frequencies to the
+    printed digits; attachment + projection 28 s (inner) and 41 s (outer) instead of 63 and 110 s, but
+    the factorisations ran 1.5x slower in that run (73 / 143 s: a noisy VM).
+  Memory target (<= 14 GB) met; time target (<= 5 min) NOT met: the two PARDISO factorisations alone
+    take 177-216 s on 2 cores and the shift-invert eigen solves another 137-156 s.  Before this
+    session the outer shell passed 20.5 GB in its eigen solve and the run was stopped.  "Peak" is the
+    process's peak resident memory (ru_maxrss); the out-of-core factor's files (8.3 GB on disk) sat
+    in the OS page cache meanwhile (10 GB cached at most), which the kernel can drop under pressure.
+``--level2``: median and minimum time of ``TwinLayerCase.with_isolators`` on the
 cached default shells over isolator counts 3..18 and several stiffnesses (each count's shell
 diagonalisation is cached after its first call; the first calls are reported apart), against
 the plain dense reference route (``route="reference"``), and the superelement sizes.
@@ -98,6 +109,7 @@ def main(argv=None) -> int:
     ap.add_argument("--mesh-size", type=float, default=None)
     ap.add_argument("--cutoff", type=float, default=None, help="Hz")
     ap.add_argument("--out", type=Path, default=Path(tempfile.gettempdir()) / "bench_reduce")
+    ap.add_argument("--counts", default=None, help="isolator counts with candidate seats, e.g. 3,6,9,12,15,18 (default 3..18)")
     a = ap.parse_args(argv)
     if a.level2:
         return level2(a.repeat)
@@ -109,6 +121,9 @@ def main(argv=None) -> int:
 
     g = default_geometry()
     layout = Layout.from_geometry(g)
+    if a.counts:
+        layout = layout.with_counts([int(c) for c in a.counts.split(",")])
+    print(f"candidate seats: {len(layout.seats())} for isolator counts {list(layout.counts)}", flush=True)
     h = a.mesh_size or (0.015 if a.paper else DEFAULT_MESH_SIZE)
     fc = a.cutoff or (800.0 if a.paper else DEFAULT_CUTOFF_HZ)
     a.out.mkdir(parents=True, exist_ok=True)
