@@ -72,6 +72,18 @@ def _timed(fn):
     return time.perf_counter() - w0, time.process_time() - c0, out
 
 
+def _chunked(n_steps: int, h: float, opts: TransientOptions, solve_one):
+    """Solves of ``opts.chunk_steps`` as run_transient does (the Jacobian is rebuilt per solve)."""
+    done = 0
+    while done < n_steps:
+        n = min(opts.chunk_steps, n_steps - done)
+        st = simulation_settings(h, n, done * h, opts.steps_per_sample * h)
+        st.timeIntegration.newton.relativeTolerance = opts.newton_rel_tol
+        st.timeIntegration.newton.absoluteTolerance = opts.newton_abs_tol
+        solve_one(st)
+        done += n
+
+
 def exudyn_run(system, n_steps: int, h: float, coupling: str, case_coupling: str, rel_tol: float,
                case_force: str = "linear"):
     opts = TransientOptions(initial="fourier", newton_rel_tol=rel_tol)
@@ -81,17 +93,7 @@ def exudyn_run(system, n_steps: int, h: float, coupling: str, case_coupling: str
                       condense_case=None if case_coupling == "condensed" else False, case_force=case_force)
     model.n_calls = 0
 
-    def solve():   # in solves of chunk_steps, as run_transient does (the Jacobian is rebuilt per solve)
-        done = 0
-        while done < n_steps:
-            n = min(opts.chunk_steps, n_steps - done)
-            st = simulation_settings(h, n, done * h, opts.steps_per_sample * h)
-            st.timeIntegration.newton.relativeTolerance = opts.newton_rel_tol
-            st.timeIntegration.newton.absoluteTolerance = opts.newton_abs_tol
-            solve_chunk(em, st)
-            done += n
-
-    wall, cpu, _ = _timed(solve)
+    wall, cpu, _ = _timed(lambda: _chunked(n_steps, h, opts, lambda st: solve_chunk(em, st)))
     return wall, cpu, model.n_calls / n_steps, em.info
 
 
@@ -137,18 +139,11 @@ def floor_run(system, n_steps: int, h: float, variant: str):
 
     mbs.SetPreStepUserFunction(interface if variant == "interface" else (lambda m, t: True))
 
-    def solve():
-        done = 0
-        while done < n_steps:
-            n = min(opts.chunk_steps, n_steps - done)
-            st = simulation_settings(h, n, done * h, opts.steps_per_sample * h)
-            st.timeIntegration.newton.relativeTolerance = opts.newton_rel_tol
-            st.timeIntegration.newton.absoluteTolerance = opts.newton_abs_tol
-            mbs.SolveDynamic(st, solverType=exu.DynamicSolverType.GeneralizedAlpha, updateInitialValues=True,
-                             storeSolver=False, showHints=False)
-            done += n
+    def solve_one(st):
+        mbs.SolveDynamic(st, solverType=exu.DynamicSolverType.GeneralizedAlpha, updateInitialValues=True,
+                         storeSolver=False, showHints=False)
 
-    wall, cpu, _ = _timed(solve)
+    wall, cpu, _ = _timed(lambda: _chunked(n_steps, h, opts, solve_one))
     return wall, cpu
 
 
