@@ -194,6 +194,10 @@ def reduce_command(source: Path | None, out: Path, vtk: bool = False, mesh_size_
         state = {}
 
         def progress(ph, info):
+            if ph == "factorised":      # the factor's size and where it lives, on the factorisation bar
+                ui.update(tasks["factorisation"], info=f"{info.get('body', '')} factor {info['factor_GB']:.1f} GB"
+                                                       + (" (out of core)" if info.get("out_of_core") else ""))
+                return
             name = phase_of.get(ph)
             if name is None:
                 return
