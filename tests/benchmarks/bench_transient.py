@@ -18,14 +18,16 @@ set in the prestep call (``build_exudyn(case_force=...)``).  On a loaded machine
 CPU medians: wall time then includes waiting for a core.
 
 ``--floor`` also times two lower bounds of THIS model in Exudyn (see :func:`floor_run`).  Measured
-2026-12-12 (``--periods 20 --repeat 5``, CPU medians): reduced case 198 µs/step (min 152), frozen
-operators with a no-op prestep 30.5, the same plus only the per-step API calls with ready data 55.1;
-rigid case 56 (min 47), 13.2 and 38.8 (25 in a quieter run).  The real run adds 2.5 modified-Newton
-iterations per step (the stiffness changes under a Jacobian built once: 1 iteration when frozen), the
-mesh operators and the condensed case's update (≥ 1e5 multiply-adds over ~570 kB of constant
-matrices per step).  So ≤ 40 µs/step is below what Exudyn's Python interface allows for a stiffness
-that changes every step: the API calls that change it already cost 25–55 µs.  solve_ivp ratios in the
-same run: reduced 50× (BDF), 90× (Radau); rigid 8.7× (BDF), 16× (Radau).
+2026-12-12 (``--periods 20 --repeat 5``, CPU medians, quiet machine): reduced case 107.9 µs/step, frozen
+operators with a no-op prestep 17.9, the same plus only the per-step API calls with ready data 30.4;
+rigid case 51.9, 12.4 and 24.1 (on a loaded VM earlier the same day: 198 / 30.5 / 55.1 and 56 / 13.2 /
+38.8).  The real run adds 2.5 modified-Newton iterations per step (the stiffness changes under a
+Jacobian built once: 1 iteration when frozen), the mesh operators and the condensed case's update
+(≈ 60 µs: eleven small products over ~570 kB of constant matrices, each near numpy's per-call floor;
+removing its state temporaries measured no gain).  So ≤ 40 µs/step is below what Exudyn's Python
+interface allows for a stiffness that changes every step: the API calls that change it already cost
+12–30 µs on top of a 12–18 µs C++ step.  solve_ivp in the same quiet run: reduced 65× (BDF), 125×
+(Radau); rigid 4.6× (BDF), 10.3× (Radau).
 """
 from __future__ import annotations
 
