@@ -61,6 +61,7 @@ def shells_for_mesh(mesh: Mesh, layout: Layout, cutoff_Hz: float = DEFAULT_CUTOF
                     cache: str | os.PathLike | None = None, progress=None, use_cache: bool = True,
                     provenance: dict | None = None, keep_basis: bool = False) -> TwinLayerCase:
     """Level-1 shells of ``mesh`` (memoised in-process and cached on disk by content hash).
+    An interrupted reduction resumes after its last finished shell (``shells-<hash>.partial.<shell>.npz``).
 
     ``keep_basis`` (for mode-shape output): always reduce, and return the shells with their
     interior displacement bases (not cached: hundreds of MB at the default size); the cache and
@@ -77,10 +78,13 @@ def shells_for_mesh(mesh: Mesh, layout: Layout, cutoff_Hz: float = DEFAULT_CUTOF
                 return case
         except Exception:
             pass  # unreadable cache entry: recompute and overwrite
+    ckpt = str(f.with_suffix("")) + ".partial" if use_cache else None    # per-shell resume points
     case = TwinLayerCase.from_mesh(mesh, layout, cutoff_Hz, level1_factor, progress=progress, content_hash=key,
-                                   provenance=provenance, keep_basis=keep_basis)
+                                   provenance=provenance, keep_basis=keep_basis, checkpoint=ckpt)
     if use_cache:
         case.save(f)
+        for b in ("inner", "outer"):
+            Path(f"{ckpt}.{b}.npz").unlink(missing_ok=True)
     _memo[key] = case.without_bases() if keep_basis else case
     return case
 

@@ -36,6 +36,19 @@ def _pardiso_lib():
 
 
 _USER_OOC_CORE = os.environ.get("MKL_PARDISO_OOC_MAX_CORE_SIZE")   # MB; if the user set it, it stays
+_OOC_DIRS: set = set()      # out-of-core factor folders alive; removed at exit too (Ctrl-C: GBs of files)
+
+
+def _remove_ooc_dirs():
+    import shutil
+    for d in list(_OOC_DIRS):
+        shutil.rmtree(d, ignore_errors=True)
+        _OOC_DIRS.discard(d)
+
+
+import atexit  # noqa: E402
+
+atexit.register(_remove_ooc_dirs)
 
 
 def _physical_memory_bytes() -> int:
@@ -133,6 +146,7 @@ class SPDSolver:
                                               and self.factor_memory_estimate > factor_memory_budget_bytes()):
                 import tempfile
                 self._ooc_dir = tempfile.mkdtemp(prefix="pardiso-ooc-")
+                _OOC_DIRS.add(self._ooc_dir)
                 os.environ["MKL_PARDISO_OOC_PATH"] = self._ooc_dir + os.sep
                 # in-memory part of the out-of-core factor: half PARDISO's in-core estimate (MKL
                 # needs its largest fronts in memory: 2000 MB gave error -2 at 1.6 M DOF), at most
@@ -179,6 +193,7 @@ class SPDSolver:
         if self._ooc_dir is not None:
             import shutil
             shutil.rmtree(self._ooc_dir, ignore_errors=True)
+            _OOC_DIRS.discard(self._ooc_dir)
             self._ooc_dir = None
 
     def __del__(self):

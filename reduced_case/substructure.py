@@ -96,6 +96,30 @@ def _seat_index(n: int, n_rows: int, counts: tuple[int, ...] = ALL_COUNTS) -> np
     return np.array([r * len(fr) + pos[Fraction(k, n)] for r in range(n_rows) for k in range(n)])
 
 
+def _write_checkpoint(path, key: str, rb: ReducedBody):
+    import json
+
+    from mbs.atomic import atomic_output
+    with atomic_output(path, ".tmp.npz") as tmp:
+        np.savez(tmp, **rb.arrays(""), checkpoint_key=np.array(key), timings=np.array(json.dumps(rb.timings)))
+
+
+def _read_checkpoint(path, key: str):
+    """(ReducedBody, timings) of a finished shell with the same content hash, else None."""
+    import json
+    import os
+
+    if not os.path.exists(path):
+        return None
+    try:
+        with np.load(path, allow_pickle=False) as d:
+            if str(d["checkpoint_key"]) != key:
+                return None
+            return ReducedBody.from_arrays(d, ""), json.loads(str(d["timings"]))
+    except Exception:
+        return None      # unreadable (e.g. from an older version): reduce again
+
+
 @dataclass(frozen=True)
 class Layout:
     """Where the masters and seats are (from the parametric geometry or inferred from a mesh)."""
@@ -339,7 +363,13 @@ class TwinLayerCase:
     # ------------------------------------------------------------------ building
     @classmethod
     def from_mesh(cls, mesh, layout: Layout, cutoff_Hz: float = DEFAULT_CUTOFF_HZ, level1_factor: float = LEVEL1_FACTOR,
-                  material=fe.STEEL, progress=None, provenance=None, content_hash="", keep_basis=False) -> "TwinLayerCase":
+                  material=fe.STEEL, progress=None, provenance=None, content_hash="", keep_basis=False,
+                  checkpoint=None) -> "TwinLayerCase":
+        """Reduce both shells.  ``checkpoint`` (a path prefix, with a non-empty ``content_hash``):
+        each reduced shell is written to ``<checkpoint>.<shell>.npz`` as soon as it is done and
+        read back by a later call with the same hash instead of being reduced again, so an
+        interrupted paper-scale run resumes after the last finished shell (the caller removes the
+        files once the whole case is saved).  Not with ``keep_basis`` (bases are not saved)."""
         if not (cutoff_Hz > 0):
             raise ConfigError(f"cutoff_Hz: must be > 0 Hz, got {cutoff_Hz!r}")
         t0 = time.perf_counter()
@@ -352,7 +382,18 @@ class TwinLayerCase:
                     raise ConfigError(f"mesh: missing group {gname!r} (on volume {bname!r})")
         bodies = {}
         tm = {}
+        use_ckpt = checkpoint is not None and bool(content_hash) and not keep_basis
+        resumed = []
         for bname in ("inner", "outer"):
+            if use_ckpt:
+                done = _read_checkpoint(f"{checkpoint}.{bname}.npz", content_hash)
+                if done is not None:
+                    bodies[bname], t_saved = done
+                    tm.update({f"{bname}.{k}": v for k, v in t_saved.items()})
+                    resumed.append(bname)
+                    if progress:
+                        progress("resumed", dict(body=bname))
+                    continue
             sub, _ = mesh.body(bname)
             if progress:
                 progress("assemble", dict(body=bname, n_nodes=sub.n_nodes))
@@ -382,11 +423,15 @@ class TwinLayerCase:
             for k, v in rb.timings.items():
                 tm[f"{bname}.{k}"] = v
             bodies[bname] = rb
+            if use_ckpt:
+                _write_checkpoint(f"{checkpoint}.{bname}.npz", content_hash, rb)
         prov = dict(provenance or {})
         prov.update(dict(cutoff_Hz=cutoff_Hz, level1_cutoff_Hz=level1_factor * cutoff_Hz, material=vars(material) if hasattr(material, "__dict__") else dict(E=material.E, nu=material.nu, rho=material.rho),
                          n_nodes=int(mesh.n_nodes), order=mesh.order, timings=tm,
                          level1_modes=dict(inner=bodies["inner"].n_modes, outer=bodies["outer"].n_modes),
                          total_s=time.perf_counter() - t0))
+        if resumed:
+            prov["resumed_shells"] = resumed       # read from their checkpoints (timings: the original run)
         return cls(bodies["inner"], bodies["outer"], layout, prov, content_hash)
 
     def without_bases(self) -> "TwinLayerCase":

@@ -123,3 +123,37 @@ def test_default_case_api_signature():
     assert sig.parameters["n_isolators"].default == 18
     assert sig.parameters["k_radial_N_m"].default == 7.3e6
     assert sig.parameters["c_radial_Ns_m"].default == 6.6e5
+
+
+def test_interrupted_reduction_resumes_after_the_finished_shell(tiny_msh, tmp_path):
+    """Killed while the outer shell is being reduced: the inner shell's checkpoint is on disk, the
+    next call reads it instead of reducing it again (no 'assemble' of the inner shell), and the
+    result equals an uninterrupted reduction; the checkpoints go once the case is cached."""
+    from reduced_case.case_file import shells_for_mesh
+    from reduced_case.geometry import CaseGeometry
+    from reduced_case.mesh_io import read_mesh
+    from reduced_case.substructure import Layout
+
+    mesh, layout = read_mesh(tiny_msh), Layout.from_geometry(CaseGeometry.from_gears())
+
+    def stop_at_outer(ph, info):
+        if ph == "assemble" and info["body"] == "outer":
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        shells_for_mesh(mesh, layout, cutoff_Hz=400.0, cache=tmp_path / "c", progress=stop_at_outer)
+    partial = sorted(p.name for p in (tmp_path / "c").iterdir())
+    assert len(partial) == 1 and partial[0].endswith(".partial.inner.npz")
+    phases = []
+    from reduced_case import case_file
+    case_file._memo.clear()
+    resumed = shells_for_mesh(mesh, layout, cutoff_Hz=400.0, cache=tmp_path / "c",
+                              progress=lambda ph, info: phases.append((ph, info["body"])))
+    assert ("resumed", "inner") in phases and ("assemble", "inner") not in phases and ("assemble", "outer") in phases
+    assert resumed.provenance["resumed_shells"] == ["inner"]
+    assert [p.name for p in (tmp_path / "c").iterdir()] == [f"shells-{resumed.content_hash[:16]}.npz"]
+    case_file._memo.clear()
+    fresh = shells_for_mesh(mesh, layout, cutoff_Hz=400.0, cache=tmp_path / "d")
+    for a, b in ((resumed.inner, fresh.inner), (resumed.outer, fresh.outer)):   # equal to round-off
+        for A, B in ((a.K, b.K), (a.M, b.M)):            # (threaded sums differ in the last bits)
+            np.testing.assert_allclose(A, B, rtol=0, atol=1e-9 * np.abs(B).max())
