@@ -198,6 +198,10 @@ def reduce_command(source: Path | None, out: Path, vtk: bool = False, mesh_size_
                 ui.update(tasks["factorisation"], info=f"{info.get('body', '')} factor {info['factor_GB']:.1f} GB"
                                                        + (" (out of core)" if info.get("out_of_core") else ""))
                 return
+            if ph == "eigen_iteration":     # Krylov basis size, modes below the cutoff, last change
+                ui.update(tasks["eigen solve"], info=f"{info.get('body', '')} basis {info['basis']}, "
+                                                     f"{info['n_wanted']} modes, change {info['change']:.0e}")
+                return
             name = phase_of.get(ph)
             if name is None:
                 return

@@ -226,7 +226,8 @@ def _craig_bampton(K: sp.csr_matrix, M: sp.csr_matrix, nodes: np.ndarray, master
         progress("eigen", dict(f_cut=f_cut))
     t = time.perf_counter()
     if f_cut > 0:
-        freqs, Phi = lowest_modes(K_ii, M_ii, solver, f_cut)
+        it = (lambda m, info: progress("eigen_iteration", dict(info, basis=m))) if progress else None
+        freqs, Phi = lowest_modes(K_ii, M_ii, solver, f_cut, progress=it)
     else:
         freqs, Phi = np.zeros(0), np.zeros((len(interior), 0))
     tm["eigen"] = time.perf_counter() - t
