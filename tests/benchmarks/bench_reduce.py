@@ -20,11 +20,15 @@ Measured here (2 cores, 24 GiB; 2026-12-12, third session; no thread variables s
     interleaved medians 7.64 -> 5.68 s and 14.13 -> 11.28 s for the two shells).  Earlier: 36.8 s,
     48.9 s before the pattern assembly and the blockwise projection.
   paper scale, h = 15 mm, 853,425 nodes, 485,432 Tet10, --mesh reused (meshing 21 s apart):
-    all 102 seats per row: 546 s, peak 13.07 GB (in the inner shell's projection).  Inner shell
+    all 102 seats per row: 546 s and 592 s in two runs, peak 13.07 GB (in the inner shell's projection).  Inner shell
     (940,884 DOF, factor 5.4 GB in core) 165 s: assembly 13, factor 48, eigen 41 (46 modes),
     attachment modes 31 (306), projection 33.  Outer shell (1,600,233 DOF, factor 8.9 GB OUT OF
     CORE: PARDISO's in-core estimate exceeded the 9.6 GB budget) 340 s: assembly 20, factor 129,
-    eigen 96 (39 modes), attachment modes 66, projection 45.
+    eigen 96 (39 modes), attachment modes 66, projection 45 (second run: eigen 132, attachment modes
+    85 -- the out-of-core solves vary with what the page cache holds).  Krylov basis at convergence:
+    192 vectors for the inner shell's 4 fixed-interface modes below 1 kHz (+ 42 second-order constraint
+    modes), 256 for the outer's 39; one 32-column iteration costs ~6 s in core (0.94 M DOF) and 14-22 s
+    out of core (1.6 M DOF).
     --counts 3,6,9,12,15,18 (36 seats): 511 s, peak 12.39 GB, same superelement frequencies to the
     printed digits; attachment + projection 28 s (inner) and 41 s (outer) instead of 63 and 110 s, but
     the factorisations ran 1.5x slower in that run (73 / 143 s: a noisy VM).
