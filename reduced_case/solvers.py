@@ -83,8 +83,8 @@ class SPDSolver:
     analysis exceeds :func:`factor_memory_budget_bytes`; then the factor goes to files in a
     private temporary folder (MKL's out-of-core mode, iparm[59] = 2, with half the in-core
     estimate, at most the budget, in memory: ``MKL_PARDISO_OOC_MAX_CORE_SIZE``) which :meth:`free`
-    deletes.  Solves
-    then read the factor back: fast while the OS keeps the files cached, disk-bound otherwise."""
+    deletes.  Solves then read the factor back: fast while the OS keeps the files cached,
+    disk-bound otherwise."""
 
     def __init__(self, A: sp.spmatrix, name: str = "K", backend: str | None = None, out_of_core: str | bool | None = None):
         A = sp.csr_matrix(A)
