@@ -247,8 +247,12 @@ def _summary_text(s: dict) -> str:
         dyn = b.get("rms_dynamic", float("nan"))
         lines.append(f"{name:15s} {b['Z']['min']:10.0f} {b['Z']['max']:10.0f} {b['Y']['min']:10.0f} "
                      f"{b['Y']['max']:10.0f} {b['rms_resultant']:10.0f} {dyn:10.0f}")
+    def rng(r):
+        return "[" + ", ".join(f"{x:.4f}" for x in r) + "]" if r is not None else "-"
+
     for st, v in s["lsc"].items():
-        lines.append(f"LSC {st}: B = {v['B']:.4f}  external {v.get('external_range')}  internal {v.get('internal_range')}")
+        lines.append(f"LSC {st}: B = {v['B']:.4f}  external {rng(v.get('external_range'))}  "
+                     f"internal {rng(v.get('internal_range'))}")
     return "\n".join(lines)
 
 
