@@ -133,6 +133,12 @@ class ReducedBody:
                    **fnd)
 
 
+def residual_static(KinvF: np.ndarray, F: np.ndarray, Phi: np.ndarray, lam: np.ndarray) -> np.ndarray:
+    """Static response K⁻¹F without its part in the retained (mass-normalised) modes Phi with
+    eigenvalues lam: K⁻¹F − Φ Λ⁻¹ Φᵀ F (attachment, second-order constraint and dashpot modes)."""
+    return KinvF - Phi @ ((Phi.T @ F) / lam[:, None])
+
+
 class Matrices(list):
     """``[K, M]`` handed over to :func:`craig_bampton` in place of ``K, M`` (with ``M=None``):
     the list is emptied once the matrices are partitioned, so the full matrices are freed
@@ -217,8 +223,7 @@ def _craig_bampton(K: sp.csr_matrix, M: sp.csr_matrix, nodes: np.ndarray, master
     solver = SPDSolver(K_ii, name=f"{name} stiffness (fixed interface)")
     tm["factorise"] = time.perf_counter() - t
     if progress:
-        progress("factorised", dict(out_of_core=bool(getattr(solver, "out_of_core", False)),
-                                    factor_GB=round(8 * getattr(solver, "nnz_factor", 0) / 1e9, 2)))
+        progress("factorised", dict(out_of_core=solver.out_of_core, factor_GB=round(8 * solver.nnz_factor / 1e9, 2)))
     t = time.perf_counter()
     Psi = -solver.solve(K_is) if nb else np.zeros((len(interior), 0))
     tm["constraint_modes"] = time.perf_counter() - t
@@ -238,8 +243,7 @@ def _craig_bampton(K: sp.csr_matrix, M: sp.csr_matrix, nodes: np.ndarray, master
         # unit master accelerations, minus its modal part (converges CB much faster for
         # the RBE2 bores, whose local deformation the retained modes capture poorly)
         F = M_ii @ Psi + M_is
-        Y = solver.solve(F)
-        Y -= Phi @ ((Phi.T @ F) / lam[:, None])
+        Y = residual_static(solver.solve(F), F, Phi, lam)
         Y /= np.linalg.norm(Y, axis=0, keepdims=True) + 1e-300
     else:
         Y = np.zeros((len(interior), 0))
@@ -256,8 +260,7 @@ def _craig_bampton(K: sp.csr_matrix, M: sp.csr_matrix, nodes: np.ndarray, master
         for s in range(0, WT.shape[1], _COLUMN_BLOCK):
             c = slice(s, min(s + _COLUMN_BLOCK, WT.shape[1]))
             Wc = WT[:, c].toarray()
-            Gc = solver.solve(Wc)
-            Gc -= Phi @ ((Phi.T @ Wc) / lam[:, None])
+            Gc = residual_static(solver.solve(Wc), Wc, Phi, lam)
             # scale columns to unit norm for conditioning
             G[:, c] = Gc / (np.linalg.norm(Gc, axis=0, keepdims=True) + 1e-300)
         del WT, Wc, Gc

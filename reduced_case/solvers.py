@@ -113,6 +113,7 @@ class SPDSolver:
             try:
                 self._lu = spla.splu(sp.csc_matrix(A), permc_spec="MMD_AT_PLUS_A",
                                      options=dict(SymmetricMode=True))
+                self.nnz_factor = int(self._lu.L.nnz)
             except RuntimeError as e:
                 raise SingularStiffness(f"{name}: singular stiffness matrix (the body is not constrained: {e})") from None
         self.factor_time = time.perf_counter() - t
@@ -361,7 +362,7 @@ def lowest_modes(K: sp.spmatrix, M: sp.spmatrix, solver: SPDSolver, f_max: float
         X, MX, _, _ = _m_orth(rng.standard_normal((n, p)), M)
     Kr = np.zeros((0, 0))
     prev = np.zeros(0)
-    last = None                  # columns of the basis that the block just solved for spans
+    last = None                  # columns of the basis holding the block solved for next
     while True:
         Xraw = solver.solve(MX)
         with _blas_threads():
@@ -371,17 +372,12 @@ def lowest_modes(K: sp.spmatrix, M: sp.spmatrix, solver: SPDSolver, f_max: float
             # Rayleigh-Ritz without K: K X_raw = M Q_l, so with X = (X_raw − Q A) T and QᵀMQ = I
             #   Qᵀ K X = (E − Kr A) T,  Xᵀ K X = Tᵀ (B0 − EᵀA − AᵀE + Aᵀ Kr A) T
             # (E = QᵀM Q_l: the unit columns of Q_l in the basis, zero for the random start block)
-            if m0:
+            if m0:                       # Q_l is the last block of the basis (columns ``last``)
                 KrA = Kr @ A
                 E = np.zeros_like(A)             # Qᵀ M Q_l (m × p, Xraw has the columns of Q_l)
-                if last is not None:
-                    E[last] = np.eye(len(last))
+                E[last] = np.eye(len(last))
                 C = (E - KrA) @ T
-                EtA = A[last] if last is not None else np.zeros((0, A.shape[1]))
-                D0 = B0 + A.T @ KrA
-                if last is not None:
-                    D0 -= EtA + EtA.T
-                D = T.T @ D0 @ T
+                D = T.T @ (B0 + A.T @ KrA - A[last] - A[last].T) @ T
             else:
                 C, D = np.zeros((0, T.shape[1])), T.T @ B0 @ T
             Kr = np.block([[Kr, C], [C.T, 0.5 * (D + D.T)]])

@@ -58,7 +58,7 @@ import scipy.sparse as sp
 from mbs.units import ConfigError, to_si
 
 from . import fe
-from .reduction import DOF_SUFFIX, Master, Matrices, ReducedBody, craig_bampton, seat_functionals
+from .reduction import DOF_SUFFIX, Master, Matrices, ReducedBody, craig_bampton, residual_static, seat_functionals
 from .superelement import CaseSuperelement
 
 F_ENCASED_MESH = 538.3      # Hz, encased-stage mesh frequency f2
@@ -105,7 +105,7 @@ def _write_checkpoint(path, key: str, rb: ReducedBody):
 
 
 def _read_checkpoint(path, key: str):
-    """(ReducedBody, timings) of a finished shell with the same content hash, else None."""
+    """The finished shell (with its timings) of a checkpoint with the same content hash, else None."""
     import json
     import os
 
@@ -115,7 +115,9 @@ def _read_checkpoint(path, key: str):
         with np.load(path, allow_pickle=False) as d:
             if str(d["checkpoint_key"]) != key:
                 return None
-            return ReducedBody.from_arrays(d, ""), json.loads(str(d["timings"]))
+            rb = ReducedBody.from_arrays(d, "")
+            rb.timings = json.loads(str(d["timings"]))
+            return rb
     except Exception:
         return None      # unreadable (e.g. from an older version): reduce again
 
@@ -298,7 +300,7 @@ def final_reduction(M2, K2, C2, nb, cutoff_Hz, reduction="craig-bampton", enrich
             F = Mii @ Psi + Mib
             if extra_loads is not None:
                 F = np.hstack([F, extra_loads])
-            Y = sla.cho_solve(cf, F) - Phi @ ((Phi.T @ F) / w2[:, None])
+            Y = residual_static(sla.cho_solve(cf, F), F, Phi, w2)
             Y -= Phi @ (Phi.T @ (Mii @ Y))          # M-orthogonal to the modes
             Y /= np.sqrt(np.einsum("ij,ij->j", Y, Mii @ Y))[None, :] + 1e-300
             B = np.hstack([Phi, Y])
@@ -386,10 +388,9 @@ class TwinLayerCase:
         resumed = []
         for bname in ("inner", "outer"):
             if use_ckpt:
-                done = _read_checkpoint(f"{checkpoint}.{bname}.npz", content_hash)
-                if done is not None:
-                    bodies[bname], t_saved = done
-                    tm.update({f"{bname}.{k}": v for k, v in t_saved.items()})
+                rb = _read_checkpoint(f"{checkpoint}.{bname}.npz", content_hash)
+                if rb is not None:
+                    bodies[bname] = rb
                     resumed.append(bname)
                     if progress:
                         progress("resumed", dict(body=bname))
@@ -400,7 +401,7 @@ class TwinLayerCase:
             t = time.perf_counter()
             KM = Matrices(fe.assemble(sub.nodes, sub.volumes[bname], material))   # craig_bampton frees them
             n_dof = KM[0].shape[0]
-            tm[f"{bname}.assemble"] = time.perf_counter() - t
+            t_assemble = time.perf_counter() - t
             seat_group, radius = ("seat_inner", layout.seat_radius_inner) if bname == "inner" else ("seat_outer", layout.seat_radius_outer)
             if seat_group not in sub.surfaces:
                 raise ConfigError(f"mesh: missing group {seat_group!r} on volume {bname!r}")
@@ -420,11 +421,12 @@ class TwinLayerCase:
             rb = craig_bampton(KM, None, sub.nodes, masters, fixed, level1_factor * cutoff_Hz, W=W, attachment=True,
                                name=f"{bname} shell", keep_basis=keep_basis,
                                progress=(lambda ph, info, b=bname: progress(ph, dict(info, body=b))) if progress else None)
-            for k, v in rb.timings.items():
-                tm[f"{bname}.{k}"] = v
+            rb.timings = {"assemble": t_assemble, **rb.timings}
             bodies[bname] = rb
             if use_ckpt:
                 _write_checkpoint(f"{checkpoint}.{bname}.npz", content_hash, rb)
+        for bname, rb in bodies.items():      # a resumed shell reports its original timings
+            tm.update({f"{bname}.{k}": v for k, v in rb.timings.items()})
         prov = dict(provenance or {})
         prov.update(dict(cutoff_Hz=cutoff_Hz, level1_cutoff_Hz=level1_factor * cutoff_Hz, material=vars(material) if hasattr(material, "__dict__") else dict(E=material.E, nu=material.nu, rho=material.rho),
                          n_nodes=int(mesh.n_nodes), order=mesh.order, timings=tm,
@@ -667,7 +669,7 @@ class TwinLayerCase:
             F = Psi + Mib
             if damper_modes:
                 F = np.hstack([F, U.T @ Cl])
-            Y = sla.cho_solve(cf, F, check_finite=False) - Phi @ ((Phi.T @ F) / w2[:, None])
+            Y = residual_static(sla.cho_solve(cf, F, check_finite=False), F, Phi, w2)
             Y -= Phi @ (Phi.T @ Y)
             Y /= np.linalg.norm(Y, axis=0, keepdims=True) + 1e-300
             # drop numerically dependent directions (relative to the unit-norm modes, as in final_reduction)

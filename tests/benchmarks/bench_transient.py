@@ -86,11 +86,17 @@ def _chunked(n_steps: int, h: float, opts: TransientOptions, solve_one):
         done += n
 
 
-def exudyn_run(system, n_steps: int, h: float, coupling: str, case_coupling: str, rel_tol: float,
-               case_force: str = "linear"):
-    opts = TransientOptions(initial="fourier", newton_rel_tol=rel_tol)
+def _start(system, **opts):
+    """(options, inertial model, initial coordinates, velocities) from the Fourier steady state."""
+    opts = TransientOptions(initial="fourier", **opts)
     model = build_inertial_model(system)
     _, qe, ve = _initial_state(system, model, opts)
+    return opts, model, qe, ve
+
+
+def exudyn_run(system, n_steps: int, h: float, coupling: str, case_coupling: str, rel_tol: float,
+               case_force: str = "linear"):
+    opts, model, qe, ve = _start(system, newton_rel_tol=rel_tol)
     em = build_exudyn(model, qe, ve, mode=coupling, step=h,
                       condense_case=None if case_coupling == "condensed" else False, case_force=case_force)
     model.n_calls = 0
@@ -109,9 +115,7 @@ def floor_run(system, n_steps: int, h: float, variant: str):
     of the condensed case -- with ready, constant data.  The condensed case's constant stiffness −H
     is zeroed (without its per-step force vector it would be a negative spring)."""
     import exudyn as exu
-    opts = TransientOptions(initial="fourier", newton_rel_tol=TransientOptions().newton_rel_tol)
-    model = build_inertial_model(system)
-    _, qe, ve = _initial_state(system, model, opts)
+    opts, model, qe, ve = _start(system)
     em = build_exudyn(model, qe, ve, mode="prestep", step=h)
     mbs, nu = em.mbs, model._nu
     cs = em.case_slice
@@ -150,9 +154,7 @@ def floor_run(system, n_steps: int, h: float, variant: str):
 
 
 def ivp_run(system, t_end: float, method: str):
-    opts = TransientOptions(initial="fourier")
-    model = build_inertial_model(system)
-    _, qe, ve = _initial_state(system, model, opts)
+    _, model, qe, ve = _start(system)
     ne = model.lay.ne
     Minv = np.linalg.inv(model.Me)
 
