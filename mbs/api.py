@@ -39,9 +39,9 @@ def load_case(cfg: GearboxConfig):
 def build_system(cfg: GearboxConfig, case=None, tol: float | None = None) -> LinearSystem:
     """Assemble the system; journal-bearing coefficients are iterated to the static bearing loads.
 
-    The loads of the planet bearings come from the static solution (carrier-frame
-    DC for the differential planets, fixed-frame DC for the encased ones); the
-    carrier journals carry the weight of carrier, planets and floating sun.
+    The loads of the planet bearings come from the static state (carrier-frame mean for the
+    differential planets, fixed-frame mean for the encased ones), those of the carrier journals
+    from its fixed-frame mean under the exact bearing law (the lever-rule estimate with Eq. 5).
     """
     if case is None:
         case = load_case(cfg)
@@ -57,17 +57,22 @@ def build_system(cfg: GearboxConfig, case=None, tol: float | None = None) -> Lin
     return system
 
 
-def _planet_bearing_loads(system: LinearSystem) -> dict:
-    from .solvers.fourier import static_solution
-    q0 = static_solution(system)
-    return {b.name: b.K @ (b.U @ q0 - b.offset) for b in system.bearings if b.name.startswith("planet")}
+def _bearing_loads(system: LinearSystem) -> dict:
+    """Static loads [N] of the films whose coefficients depend on them: the planet bearings, and the
+    carrier journals when the bearing law is exact (with the paper's Eq. 5 the static state carries the
+    carrier's weight as a turning load, so the lever-rule estimate of the train builder is kept)."""
+    from .results import static_element_loads
+    loads = static_element_loads(system)
+    journals = system.train is not None and system.train.frame_coupling == "exact"
+    return {b.name: loads[b.name] for b in system.bearings
+            if b.name.startswith("planet") or (journals and b.name in ("input", "output"))}
 
 
 def _iterate_loads(cfg, case, loads, theory, max_iterations, tol):
     system = None
     for _ in range(max_iterations):
         system = assemble(build_train(cfg, case, loads, theory=theory))
-        new = _planet_bearing_loads(system)
+        new = _bearing_loads(system)
         done = loads is not None and max(
             np.linalg.norm(new[k] - loads[k]) / max(np.linalg.norm(loads[k]), 1.0) for k in new) < tol
         loads = new

@@ -48,8 +48,8 @@ def compare_results(tr: Results, fo: Results, n_lines: int = 5) -> dict:
             f, at = tr.spectrum(name, d)
             _, af = fo.spectrum(name, d)
             lines = []
-            # carrier-journal lines of the Fourier solution sit at carrier-frame frequencies (Eq. 5);
-            # physically they are at f ± fH: the largest transient line within fH of f is given too
+            # with the paper's Eq. 5 law the carrier-journal lines of the Fourier solution sit at carrier-frame
+            # frequencies, physically at f ± fH: the largest transient line within fH of f is given too
             fH = tr.response.system.frequencies_Hz.get("fH", 0.0)
             df = f[1] - f[0] if len(f) > 1 else 0.0
             for ln in fo.leading_lines(name, d, n_lines):
@@ -154,7 +154,7 @@ def write_compare(tr: Results, fo: Results, cmp: dict, out_dir, figures: bool = 
     out.mkdir(parents=True, exist_ok=True)
     m = tr.response.meta
     meta = {k: m[k] for k in ("integrator", "coupling", "step_s", "us_per_step", "steps", "t_record_start_s",
-                              "settled", "initial", "carrier_bearings") if k in m}
+                              "settled", "initial", "bearing_law") if k in m}
     hist = [h for h in m.get("settle_history", []) if "max_rel_change" in h]
     if hist:
         meta["last_chunk_rel_change"] = hist[-1]["max_rel_change"]

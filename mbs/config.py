@@ -163,10 +163,29 @@ class Case:
 class Solver:
     n_mesh_periods: int = option(1600, None, 10, 10 ** 6, "differential-stage mesh periods in the output window", integer=True)
     samples_per_period: int = option(32, None, 8, 1024, "time samples per differential mesh period", integer=True)
-    carrier_bearing_coupling: str = option("paper", None, doc="LTI treatment of the carrier's fixed-frame journal bearings "
-                                           "acting on carrier-frame coordinates ('paper': Eq. 5 as written)", choices=("paper",))
     static_iterations: int = option(6, None, 1, 50, "bearing-load / static-solution iterations per theory", integer=True)
     static_tolerance: float = option(0.02, None, 1e-9, 1.0, "relative change of the planet-bearing loads that ends the iteration [-]")
+
+
+@dataclass(frozen=True)
+class Coupling:
+    """How the planar gear train is attached to the 3D case (the seam of the paper's subject).
+
+    The physical forms are the defaults; each paper form is an option that ``gearbox check``
+    names in the rigid-body checks it fails."""
+    carrier_tilt: bool = option(True, None, doc="the carrier gets tilt DOFs rH, rV and each journal sits at its own "
+                                "axial station (false: the paper's one (H, V) for both journals; a rigid tilt of the "
+                                "case then loads them)")
+    carrier_bearing_coupling: str = option("exact", None, doc="law of fixed-frame elements (carrier journals, "
+                                           "case-referenced supports) on carrier-frame bodies: 'exact' (periodic in the "
+                                           "carrier angle) or 'paper' (Eq. 5: constant, exact at φ = 0 only)",
+                                           choices=("exact", "paper"))
+    support_reference: str = option("case", None, doc="what the floating-member supports K_r1, K_s2, K_r2 push "
+                                    "against: 'case' (the case's motion at the member's centre, from the nearest "
+                                    "masters) or 'ground' (the paper's Eqs. 19/21 as written)", choices=("case", "ground"))
+    encased_pins: str = option("rigid_pin", None, doc="encased planet bearings: 'rigid_pin' (at the gear plane, the pin "
+                               "bore's motion carried there rigidly by the master's rotation) or 'bore_master' (the "
+                               "master's translation, the paper's X_mj^g)", choices=("rigid_pin", "bore_master"))
 
 
 @dataclass(frozen=True)
@@ -217,7 +236,8 @@ class LumpedStage:
 #: Derived quantities that an ``[overrides]`` table may replace, with their kind.
 OVERRIDABLE = {
     "mass": "mass", "inertia": "inertia", "k_mesh": "stiffness", "c_mesh": "damping",
-    "k_torsion": "torsional_stiffness", "k_support": "stiffness",
+    "k_torsion": "torsional_stiffness", "k_support": "stiffness", "station": "length",
+    "inertia_transverse": "inertia",
 }
 
 
@@ -235,6 +255,7 @@ class GearboxConfig:
     errors: Errors = option(Errors)
     case: Case = option(Case)
     solver: Solver = option(Solver)
+    coupling: Coupling = option(Coupling)
     overrides: dict = field(default_factory=dict)
     bearing_coefficients: dict = field(default_factory=dict)
     lumped_stage: LumpedStage | None = None
@@ -242,7 +263,7 @@ class GearboxConfig:
     def as_dict(self) -> dict:
         out = {}
         for name in ("operating", "differential", "encased", "floating", "material", "masses", "mesh",
-                     "bearings", "errors", "case", "solver"):
+                     "bearings", "errors", "case", "solver", "coupling"):
             out[name] = to_table(getattr(self, name))
         out["overrides"] = dict(self.overrides)
         out["bearing_coefficients"] = {k: dict(v) for k, v in self.bearing_coefficients.items()}
@@ -256,7 +277,7 @@ class GearboxConfig:
 
 _SECTIONS = {"operating": Operating, "differential": Stage, "encased": Stage, "floating": Floating,
              "material": Material, "masses": Masses, "mesh": MeshSettings, "bearings": Bearings,
-             "errors": Errors, "case": Case, "solver": Solver}
+             "errors": Errors, "case": Case, "solver": Solver, "coupling": Coupling}
 
 _BEARING_KEYS = ("kxx", "kxy", "kyx", "kyy", "cxx", "cxy", "cyx", "cyy")
 
@@ -270,7 +291,9 @@ def _parse_overrides(table: dict) -> dict:
             raise ConfigError(f"overrides.{key}: unknown override; write '<quantity>.<member>' with quantity one of "
                               f"{', '.join(OVERRIDABLE)}, e.g. 'mass.s1' or 'k_mesh.s1-p1'")
         x = to_si(value, kind, f"overrides.{key}")
-        if x <= 0 and not key.startswith("c_"):
+        if not math.isfinite(x):
+            raise ConfigError(f"overrides.{key}: must be finite, got {x:g}")
+        if x <= 0 and not key.startswith(("c_", "station.")):
             raise ConfigError(f"overrides.{key}: must be > 0, got {x:g}")
         out[key] = x
     return out
@@ -304,6 +327,9 @@ def from_dict(table: dict) -> GearboxConfig:
     unknown = sorted(set(table) - allowed)
     if unknown:
         raise ConfigError(f"{unknown[0]}: unknown section; allowed: {', '.join(sorted(allowed))}")
+    if isinstance(table.get("solver"), dict) and "carrier_bearing_coupling" in table["solver"]:
+        raise ConfigError("solver.carrier_bearing_coupling: moved to [coupling] carrier_bearing_coupling "
+                          "('exact' or 'paper')")
     kwargs = {}
     for name, cls in _SECTIONS.items():
         if name in table:
@@ -318,7 +344,7 @@ def from_dict(table: dict) -> GearboxConfig:
     if "bearing_coefficients" in table:
         kwargs["bearing_coefficients"] = _parse_bearings(table["bearing_coefficients"])
     if "lumped_stage" in table:
-        compound = sorted(set(table) & (set(_SECTIONS) - {"solver", "operating"}))
+        compound = sorted(set(table) & (set(_SECTIONS) - {"solver", "operating", "coupling"}))
         if compound:
             raise ConfigError(f"lumped_stage: a lumped single stage cannot be combined with [{compound[0]}]")
         kwargs["lumped_stage"] = build(LumpedStage, table["lumped_stage"], "lumped_stage")

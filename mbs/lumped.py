@@ -79,4 +79,5 @@ def build_lumped_stage(p: LumpedStage, gravity: float = 0.0) -> GearTrain:
     return GearTrain(bodies, meshes, bearings, torsion, [s for s in supports if s.k > 0], loads,
                      carrier_speed=p.carrier_speed, gravity=gravity, centrifugal=False,
                      frequencies_Hz={"f_mesh": f_mesh},
-                     stages={"stage": {"n_planets": p.n_planets, "sun": "s", "ring": "r"}})
+                     stages={"stage": {"n_planets": p.n_planets, "sun": "s", "ring": "r"}},
+                     drive_line=("s_torsion", "c_torsion"))   # input and output shafts; the ring's is its housing

@@ -15,7 +15,7 @@ import numpy as np
 from .system import LinearSystem
 
 
-PHASOR_BUDGET_BYTES = 256 * 2 ** 20   # cos/sin tables kept per response up to this size (else chunked)
+PHASOR_BUDGET_BYTES = 1024 * 2 ** 20  # cos/sin tables kept per response up to this size (else chunked)
 
 
 @dataclass
@@ -37,10 +37,33 @@ class Response:
     qdd: np.ndarray | None = None  # (n, T) m/s², when the solver has it exactly (else differentiated)
     lines: object | None = None    # the solver's line spectrum of q incl. DC (frequency-domain solvers)
     _phasors: object | None = field(default=None, repr=False, compare=False)   # cached cos/sin tables
+    s: np.ndarray | None = None    # (T,) kinematic time [s]: the nominal motion's clock (s = t at constant speed)
+    sdot: np.ndarray | None = None  # (T,) ds/dt, the speed ratio [-] (1 at constant speed)
 
     def __post_init__(self):
         if (self._q is None or self._qd is None) and self.lines is None:
             raise ValueError("Response: give q and qd, or the line spectrum")
+
+    # -- the nominal motion: kinematic time and carrier angle -------------------------------
+    @property
+    def kinematic_time(self) -> np.ndarray:
+        """s(t) [s]: mesh phases, errors and the carrier angle follow it (= t at constant speed)."""
+        return self.t if self.s is None else self.s
+
+    @property
+    def speed_ratio(self) -> np.ndarray:
+        """ṡ(t) [-]."""
+        return np.ones_like(self.t) if self.sdot is None else self.sdot
+
+    @property
+    def phi(self) -> np.ndarray:
+        """Carrier angle φ(t) = Ω·s(t) [rad]: the angle between the carrier frame and the fixed frame."""
+        return self.system.Omega * self.kinematic_time
+
+    @property
+    def phidot(self) -> np.ndarray:
+        """φ̇(t) = Ω·ṡ(t) [rad/s]."""
+        return self.system.Omega * self.speed_ratio
 
     @property
     def q(self) -> np.ndarray:

@@ -6,10 +6,10 @@ definitions are the system's own (no equation is retyped).
 
 Definitions
 -----------
-* Bearing force: the force the journal exerts on its housing,
-  ``F = K(U q − offset) + C U q̇`` (static + dynamic), reported in the global
-  frame as ``Z`` (= H) and ``Y`` (= V).  Carrier-frame bearings (differential
-  planets) are rotated to the global frame by the carrier angle Ωt.
+* Bearing force: the force the journal exerts on its housing, by the element's one
+  law (:class:`mbs.coupling.Coupling`: ``K u + C u̇``, static + dynamic) at the
+  response's carrier angle φ(t), reported in the global frame as ``Z`` (= H) and
+  ``Y`` (= V).
 * Mesh force (paper Eq. 14): ``P = k(t)·(w·q + ε) + c·(w·q̇ + ε̇)``, clipped at
   zero only if the solver modelled tooth separation.
 * LSC (paper Eq. 28–30), variant implemented: for mesh period k of the stage's
@@ -31,79 +31,93 @@ import numpy as np
 
 from .atomic import atomic_output
 from .response import Response
-from .system import J2
 
 DIRECTIONS = ("Z", "Y")
 
 
-def bearing_forces(resp: Response) -> dict[str, np.ndarray]:
-    """Global (Z, Y) bearing force histories [N], shape (2, T), per reported bearing."""
-    out = {}
-    c, s = np.cos(resp.system.Omega * resp.t), np.sin(resp.system.Omega * resp.t)
-    exact = resp.meta.get("carrier_bearing_coupling") == "exact"
-    W = resp.system.Omega
-    bs = [b for b in resp.system.bearings if b.report]
-    # every row the bearings need, in one pass over q and q̇
-    rows = np.vstack([np.vstack([b.U, b.Uj, b.Uh]) if b.Uj is not None else np.vstack([b.U, b.U, b.U]) for b in bs]) \
-        if bs else np.zeros((0, resp.system.n))
+def coupling_forces(resp: Response, couplings) -> dict[str, np.ndarray]:
+    """Global (Z, Y) force histories [N] of the journal on its housing, shape (2, T), for each
+    coupling (bearing or support), by its one law (:class:`mbs.coupling.Coupling`) at the
+    response's carrier angle φ(t)."""
+    couplings = list(couplings)
+    if not couplings:
+        return {}
+    rows = np.vstack([np.vstack([c.Uj, c.Uh]) for c in couplings])
     RQ, RV = resp.project(rows), resp.project(rows, 1)
-    for i, b in enumerate(bs):
-        Uq, Ujq, Uhq = RQ[6 * i:6 * i + 2], RQ[6 * i + 2:6 * i + 4], RQ[6 * i + 4:6 * i + 6]
-        Uv, Ujv, Uhv = RV[6 * i:6 * i + 2], RV[6 * i + 2:6 * i + 4], RV[6 * i + 4:6 * i + 6]
-        if exact and b.rotating_journal_in_fixed_housing:
-            # fixed-frame film on a carrier-frame journal: u = R(Ωt)·U_j q − U_h q
-            uj, vj = Ujq, Ujv + W * (J2 @ Ujq)
-            u = _rotate(uj, c, s) - Uhq
-            ud = _rotate(vj, c, s) - Uhv
-            out[b.name] = b.K @ u + b.C @ ud
-            continue
-        u = Uq - b.offset[:, None]
-        F = b.K @ u + b.C @ Uv
-        out[b.name] = _rotate(F, c, s) if b.frame == "carrier" else F
+    phi = resp.phi
+    cs, sn, pd = np.cos(phi), np.sin(phi), resp.phidot
+    out = {}
+    for i, c in enumerate(couplings):
+        Pj, Ph = RQ[4 * i:4 * i + 2], RQ[4 * i + 2:4 * i + 4]
+        Vj, Vh = RV[4 * i:4 * i + 2], RV[4 * i + 2:4 * i + 4]
+        out[c.name] = c.force_global(Pj, Ph, Vj, Vh, cs, sn, pd)
     return out
 
 
-def _rotate(F: np.ndarray, c: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """R(φ(t))·F for (2, T) histories with c = cos φ, s = sin φ: carrier frame -> global."""
-    return np.vstack([c * F[0] - s * F[1], s * F[0] + c * F[1]])
+def static_response(system, lines=None, samples: int = 64) -> Response:
+    """The static state (:func:`mbs.solvers.fourier.static_state`, or the given lines) on one carrier
+    revolution (``samples`` instants; one mesh period if the carrier does not turn)."""
+    from .solvers.fourier import static_state
+    X = static_state(system) if lines is None else lines
+    W = abs(system.Omega)
+    T = 2 * np.pi / W if W > 0 else 1.0
+    t = np.arange(samples) * T / samples
+    return Response(system, t, None, None, X.split_dc()[0], "static", lines=X)
 
 
-def _to_global(F: np.ndarray, resp: Response) -> np.ndarray:
-    phi = resp.system.Omega * resp.t
-    return _rotate(F, np.cos(phi), np.sin(phi))
+def static_element_loads(system, lines=None) -> dict[str, np.ndarray]:
+    """Mean force [N] of every bearing and support over one carrier revolution of the static state, in
+    the element's own frame (the frame of its film coefficients)."""
+    resp = static_response(system, lines)
+    rows = np.vstack([np.vstack([c.Uj, c.Uh]) for c in system.couplings]) if system.couplings else None
+    if rows is None:
+        return {}
+    RQ, RV = resp.project(rows), resp.project(rows, 1)
+    cs, sn, pd = np.cos(resp.phi), np.sin(resp.phi), resp.phidot
+    out = {}
+    for i, c in enumerate(system.couplings):
+        F = c.force(RQ[4 * i:4 * i + 2], RQ[4 * i + 2:4 * i + 4], RV[4 * i:4 * i + 2], RV[4 * i + 2:4 * i + 4],
+                    cs, sn, pd)
+        out[c.name] = F.mean(axis=1)
+    return out
+
+
+def bearing_forces(resp: Response) -> dict[str, np.ndarray]:
+    """Global (Z, Y) bearing force histories [N], shape (2, T), per reported bearing."""
+    return coupling_forces(resp, [b for b in resp.system.bearings if b.report])
 
 
 def foundation_force(resp: Response, bearing: dict | None = None) -> tuple[np.ndarray | None, np.ndarray, str]:
     """Force transmitted to the foundation (ship structure), global (Z, Y) [N], shape (2, T).
 
-    * rigid case: every bearing whose housing is the case (or ground) passes its force straight on;
-    * reduced case: the superelement's foundation recovery ``F = K_f q + C_f q̇ + M_f q̈`` (feet);
-    * plus, in both, the radial supports of the floating members (springs to ground).
+    * rigid case: every bearing and support whose housing is the case or ground passes its force on;
+    * reduced case: the superelement's foundation recovery ``F = K_f q + C_f q̇ + M_f q̈`` (feet), which
+      carries every element referenced to the case, plus the elements referenced to ground.
     Returns (foundation force or None if the case has no recovery matrices, the force entering the
-    support structure — bearings into the case plus grounded supports, the transmissibility's
-    reference — and the method).
+    support structure — every element into the case or ground, the transmissibility's reference — and
+    the method).
     """
     sysm = resp.system
-    bearing = bearing if bearing is not None else bearing_forces(resp)
-    into_case = np.zeros((2, len(resp.t)))
-    for b in sysm.bearings:
-        if b.housing is None or str(b.housing).startswith("case:"):
-            into_case += bearing[b.name]
-    grounded = np.zeros_like(into_case)
-    for _name, U, k, c, frame in sysm.supports:
-        f = k * resp.project(U) + c * resp.project(U, 1)
-        grounded += _to_global(f, resp) if frame == "carrier" else f
+    into = [c for c in sysm.couplings if c.reference in ("case", "ground")]
+    known = bearing if bearing is not None else {}
+    missing = [c for c in into if c.name not in known]
+    forces = {**known, **coupling_forces(resp, missing)}
+    entering = np.zeros((2, len(resp.t)))
+    grounded = np.zeros_like(entering)
+    for c in into:
+        entering += forces[c.name]
+        if c.reference == "ground":
+            grounded += forces[c.name]
     case = sysm.train.case if sysm.train is not None else None
-    entering = into_case + grounded
     if case is None:
-        return entering, entering, "rigid case: bearing forces into the case + grounded supports"
+        return entering, entering, "rigid case: bearing and support forces into the case and ground"
     if getattr(case, "foundation_K", None) is None:
         return None, entering, "reduced case without foundation recovery matrices"
     sl = slice(sysm.index(f"case.{case.dof_names[0]}"), sysm.n)
     Kf, Cf, Mf = (np.zeros((3, sysm.n)) for _ in range(3))
     Kf[:, sl], Cf[:, sl], Mf[:, sl] = case.foundation_K, case.foundation_C, case.foundation_M
     Fc = resp.project(Kf) + resp.project(Cf, 1) + resp.project(Mf, 2)
-    return np.vstack([Fc[2], Fc[1]]) + grounded, entering, "reduced case: feet reaction recovery + grounded supports"
+    return np.vstack([Fc[2], Fc[1]]) + grounded, entering, "reduced case: feet reaction recovery + elements to ground"
 
 
 def mesh_forces(resp: Response) -> dict[str, np.ndarray]:
@@ -114,10 +128,11 @@ def mesh_forces(resp: Response) -> dict[str, np.ndarray]:
         return out
     W = np.array([m.w for m in meshes])
     D, DD = resp.project(W), resp.project(W, 1)     # one pass over the lines for all meshes
+    s, sd = resp.kinematic_time, resp.speed_ratio   # k(t), ε(t) follow the nominal motion
     for j, m in enumerate(meshes):
-        delta = D[j] + m.eps.evaluate(resp.t)
-        ddelta = DD[j] + m.eps.derivative().evaluate(resp.t)
-        P = m.stiffness(resp.t) * delta + m.c * ddelta
+        delta = D[j] + m.eps.evaluate(s)
+        ddelta = DD[j] + sd * m.eps.derivative().evaluate(s)
+        P = m.stiffness(s) * delta + m.c * ddelta
         if resp.contact_loss:
             P = np.maximum(P, 0.0)
         out[m.name] = P
@@ -174,7 +189,8 @@ class Results:
                 if not ms:
                     continue
                 P = np.vstack([mf[m.name] for m in ms])
-                lsc[(st, kind)] = load_sharing(P, resp.t, ms[0].f_mesh) if ms[0].f_mesh > 0 else np.ones((len(ms), 1))
+                lsc[(st, kind)] = (load_sharing(P, resp.kinematic_time, ms[0].f_mesh) if ms[0].f_mesh > 0
+                                   else np.ones((len(ms), 1)))
         fnd, into, how = foundation_force(resp, bf)
         return cls(resp, bf, mf, lsc, config, fnd, into, how)
 

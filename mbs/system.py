@@ -2,13 +2,15 @@
 
 Equation of motion (named DOFs ``q``, frames as in :mod:`mbs.model`)::
 
-    M q̈ + (C_b + C_m + Ω G) q̇ + (K_b + K_m(t) − Ω² K_ω) q = F(t) − Σ_j w_j [k_j(t) ε_j(t) + c_j ε̇_j(t)]
+    M q̈ + (C_b(t) + C_m + Ω G) q̇ + (K_b(t) + K_m(t) − Ω² K_ω) q = F(t) − Σ_j w_j [k_j(t) ε_j(t) + c_j ε̇_j(t)]
 
 with, for every mesh j, the coupling vector ``w_j`` (δ_j = w_j·q + ε_j) and
-``K_m(t) = Σ_j k_j(t) w_j w_jᵀ``; for every bearing, ``U`` (2×n) giving the
-journal-minus-housing displacement, ``K_b += Uᵀ K U``.  This module is the only
-place where those sums are formed; the Fourier, exact-periodic, modal and
-transient solvers all read the resulting :class:`LinearSystem`.
+``K_m(t) = Σ_j k_j(t) w_j w_jᵀ``; every bearing and support is a :class:`mbs.coupling.Coupling`
+whose generalised matrices form ``K_b, C_b`` — constant, except for fixed-frame elements on
+carrier-frame bodies under the exact law, whose harmonics in the carrier angle (fH, 2fH) the
+system keeps in ``frame_harmonics``.  ``K_b``, ``C_b`` here are the time averages.  This module is
+the only place where those sums are formed; the Fourier, exact-periodic, modal and transient
+solvers all read the resulting :class:`LinearSystem`.
 """
 from __future__ import annotations
 
@@ -17,15 +19,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .coupling import J2, Coupling, rigid_transport_rows, rot  # noqa: F401  (rot, J2: shared helpers)
 from .lines import Lines
 from .model import GearTrain
-
-J2 = np.array([[0.0, -1.0], [1.0, 0.0]])
-
-
-def rot(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s], [s, c]])
 
 
 @dataclass
@@ -51,39 +47,13 @@ class MeshCoupling:
 
 
 @dataclass
-class BearingCoupling:
-    name: str
-    U: np.ndarray            # (2, n): journal minus housing displacement in the bearing frame
-    K: np.ndarray            # (2, 2) N/m
-    C: np.ndarray            # (2, 2) N·s/m
-    offset: np.ndarray       # (2,) housing position error [m]
-    frame: str               # "carrier" or "fixed"
-    report: bool = True
-    info: dict = field(default_factory=dict)
-    Uj: np.ndarray | None = None   # (2, n) journal rows alone (its own frame)
-    Uh: np.ndarray | None = None   # (2, n) housing rows alone
-    journal_frame: str = "fixed"   # frame of the journal body's coordinates
-    housing: str | None = None     # body name, "case:<master>", or None (ground)
+class FrameHarmonic:
+    """One periodic part of the bearing/support law: ``Re(K e^{i2πft})``, ``Re(C e^{i2πft})`` on the DOFs."""
 
-    @property
-    def rotating_journal_in_fixed_housing(self) -> bool:
-        """A fixed-frame bearing on carrier-frame journal coordinates (the carrier's input/output journals):
-        the paper's Eq. 5 treats it as constant; exactly it is periodic in the carrier angle."""
-        return self.frame == "fixed" and self.journal_frame == "carrier"
-
-    def exact_matrices(self, phi: float, Omega: float) -> tuple[np.ndarray, np.ndarray]:
-        """Exact stiffness and damping contributions at carrier angle φ = Ωt (fixed-frame bearing).
-
-        u = B q with B = R(φ)·U_j − U_h (fixed frame), u̇ = B q̇ + Ω R(φ) J U_j q; generalised force
-        −Bᵀ(K u + C u̇), so K(φ) = BᵀKB + Ω BᵀC R J U_j and C(φ) = BᵀCB.  For a journal in the same
-        frame as its housing this is the constant UᵀKU, UᵀCU.
-        """
-        if not self.rotating_journal_in_fixed_housing:
-            return self.U.T @ self.K @ self.U, self.U.T @ self.C @ self.U
-        R = rot(phi)
-        B = R @ self.Uj - self.Uh
-        Kp = B.T @ self.K @ B + Omega * B.T @ self.C @ R @ J2 @ self.Uj
-        return Kp, B.T @ self.C @ B
+    frequency: float         # Hz (h·|Ω|/2π)
+    order: int               # h
+    K: np.ndarray            # (n, n) complex
+    C: np.ndarray
 
 
 @dataclass
@@ -94,21 +64,30 @@ class LinearSystem:
     M: np.ndarray
     G: np.ndarray            # gyroscopic (skew), multiplied by Ω
     Komega: np.ndarray       # centripetal, multiplied by Ω²
-    Kb: np.ndarray           # bearings, couplings, supports, case
+    Kb: np.ndarray           # bearings, couplings, supports, case (time average)
     Cb: np.ndarray
     Km: np.ndarray           # mean mesh stiffness Σ k̄ w wᵀ
     Cm: np.ndarray
     Omega: float             # carrier speed [rad/s]
     meshes: list[MeshCoupling]
-    bearings: list[BearingCoupling]
+    couplings: list[Coupling]
     forces: Lines            # external forcing lines (vector), incl. DC and rotating gravity
     frequencies_Hz: dict
     train: GearTrain | None = None
-    supports: list = field(default_factory=list)   # (name, U (2, n), k, c, frame) springs to ground
+    frame_harmonics: list[FrameHarmonic] = field(default_factory=list)
+    case_masters: dict = field(default_factory=dict)   # master name -> (xyz (3,), [6 DOF indices, −1: absent])
 
     @property
     def n(self) -> int:
         return len(self.dof_names)
+
+    @property
+    def bearings(self) -> list[Coupling]:
+        return [c for c in self.couplings if c.kind == "bearing"]
+
+    @property
+    def supports(self) -> list[Coupling]:
+        return [c for c in self.couplings if c.kind == "support"]
 
     @property
     def K(self) -> np.ndarray:
@@ -117,8 +96,13 @@ class LinearSystem:
 
     @property
     def D(self) -> np.ndarray:
-        """Velocity matrix C_b + C_m + Ω G."""
+        """Velocity matrix C_b + C_m + Ω G (time average)."""
         return self.Cb + self.Cm + self.Omega * self.G
+
+    @property
+    def is_lti(self) -> bool:
+        """No periodic bearing/support law (meshes aside): the paper's method is an LTI solve."""
+        return not self.frame_harmonics
 
     def index(self, name: str) -> int:
         try:
@@ -128,6 +112,12 @@ class LinearSystem:
             return self._index[name]
         except KeyError:
             raise KeyError(f"no DOF named {name!r}") from None
+
+    def coupling(self, name: str) -> Coupling:
+        for c in self.couplings:
+            if c.name == name:
+                return c
+        raise KeyError(f"no bearing or support named {name!r}")
 
     def mesh_rhs_lines(self, q_static: np.ndarray | None) -> Lines:
         """Σ_j −w_j [Δk_j(t)·(w_j·q̄) + k_j(t) ε_j(t) + c_j ε̇_j(t)] as vector lines (paper Eq. 27 RHS)."""
@@ -156,16 +146,35 @@ class Assembler:
         self.dof_names = tuple(names)
         self.idx = {n: i for i, n in enumerate(names)}
         self.n = len(names)
+        self.masters = self._case_masters()
+
+    def _case_masters(self) -> dict:
+        if self.case is None:
+            return {}
+        out = {}
+        xyzs = np.asarray(self.case.master_xyz, float).reshape(-1, 3)
+        for k, name in enumerate(self.case.master_names):
+            xyz = xyzs[k] if k < len(xyzs) else np.zeros(3)
+            # a superelement may carry only some of a master's six DOFs (e.g. translations): -1 = absent
+            cols = [self.idx.get(f"case.{name}.{d}", -1) for d in ("X", "Y", "Z", "RX", "RY", "RZ")]
+            if any(c >= 0 for c in cols):
+                out[name] = (xyz, cols)
+        return out
 
     # -- kinematic rows ------------------------------------------------------------------
-    def point_rows(self, body_name: str, point: np.ndarray) -> np.ndarray:
-        """(2, n) rows: displacement of material point ``point`` (stage frame) of a body."""
+    def point_rows(self, body_name: str, point: np.ndarray, station: float | None = None) -> np.ndarray:
+        """(2, n) rows: displacement (in the body's frame) of material point ``point`` (stage frame) at
+        axial ``station`` (None: the body's own) of a body."""
         b = self.train.body(body_name)
         R = np.zeros((2, self.n))
         if b.translation:
             Ra = rot(b.axis_angle)
             R[:, self.idx[f"{b.name}.H"]] = Ra[:, 0]
             R[:, self.idx[f"{b.name}.V"]] = Ra[:, 1]
+        if b.tilt and station is not None:
+            T = (station - b.station) * rot(b.axis_angle) @ J2
+            R[:, self.idx[f"{b.name}.rH"]] = T[:, 0]
+            R[:, self.idx[f"{b.name}.rV"]] = T[:, 1]
         if b.torsion:
             arm = np.asarray(point, float) - b.center
             R[:, self.idx[f"{b.name}.x"]] = J2 @ arm / b.r_ref
@@ -177,40 +186,54 @@ class Assembler:
         r[self.idx[f"{b.name}.x"]] = 1.0 / b.r_ref
         return r
 
-    def housing_rows(self, housing: str | None, point: np.ndarray) -> np.ndarray:
-        if housing is None:
-            return np.zeros((2, self.n))
-        if housing.startswith("case:"):
-            master = housing.split(":", 1)[1]
-            R = np.zeros((2, self.n))
-            if self.case is None:  # rigid case: bores fixed
-                return R
-            R[0, self.idx[f"case.{master}.Z"]] = 1.0   # H = global Z
-            R[1, self.idx[f"case.{master}.Y"]] = 1.0   # V = global Y
+    def case_rows(self, masters, point_xyz: np.ndarray, transport: bool = True) -> np.ndarray:
+        """(2, n) rows of the case's (H, V) = (Z, Y) motion at ``point_xyz``: the mean of the rigid
+        transports of ``masters`` to it (``transport=False``: the mean of their translations).
+        Zero for a rigid case (fixed in a solve)."""
+        R = np.zeros((2, self.n))
+        if self.case is None:
             return R
-        return self.point_rows(housing, point)
+        for m in masters:
+            if m not in self.masters:
+                raise KeyError(f"the case has no master {m!r}; it has {', '.join(self.masters)}")
+            xyz, cols = self.masters[m]
+            rows = rigid_transport_rows(xyz, point_xyz if transport else xyz)
+            for j, c in enumerate(cols):      # a master without rotation DOFs moves by its translation only
+                if c >= 0:
+                    R[:, c] += rows[:, j] / len(masters)
+        return R
+
+    def master_xyz(self, masters) -> np.ndarray:
+        """Mean position of case masters [m]: the superelement's, or for a rigid case the geometry's
+        (``GearTrain.case_points``)."""
+        pts = {k: v[0] for k, v in self.masters.items()} if self.case is not None else self.train.case_points
+        missing = [m for m in masters if m not in pts]
+        if missing:
+            raise KeyError(f"the case has no master {missing[0]!r}; it has {', '.join(pts) or 'none'}")
+        return np.mean([np.asarray(pts[m], float) for m in masters], axis=0)
 
     # -- assembly ------------------------------------------------------------------------
-    def assemble(self) -> LinearSystem:
-        tr, n = self.train, self.n
+    def inertia(self):
+        """M, G, K_ω and the gravity/centrifugal/load forcing pairs (frequency, vector)."""
+        tr, n, W = self.train, self.n, self.train.carrier_speed
         M, G, Kw = np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n))
-        Kb, Cb, Km, Cm = (np.zeros((n, n)) for _ in range(4))
-        F_pairs_f, F_pairs_a = [], []
-
-        def force(f_hz, vec):
-            F_pairs_f.append(f_hz)
-            F_pairs_a.append(np.asarray(vec, complex))
-
-        W = tr.carrier_speed
+        forcing = []
         for b in tr.bodies:
+            rotating = b.frame == "carrier"
             if b.torsion:
                 i = self.idx[f"{b.name}.x"]
                 M[i, i] = b.m_eq
+            if b.tilt:
+                a, c = self.idx[f"{b.name}.rH"], self.idx[f"{b.name}.rV"]
+                M[a, a] = M[c, c] = b.inertia_transverse
+                if rotating:   # tilts in the rotating frame: (2I_d − I_p)ΩJ β̇ and (I_p − I_d)Ω² β
+                    g = 2 * b.inertia_transverse - b.inertia
+                    G[a, c], G[c, a] = -g, g
+                    Kw[a, a] = Kw[c, c] = b.inertia_transverse - b.inertia
             if not b.translation:
                 continue
             h, v = self.idx[f"{b.name}.H"], self.idx[f"{b.name}.V"]
             M[h, h] = M[v, v] = b.mass
-            rotating = b.frame == "carrier"
             if rotating:
                 G[h, v], G[v, h] = -2 * b.mass, 2 * b.mass
                 Kw[h, h] = Kw[v, v] = b.mass
@@ -218,66 +241,112 @@ class Assembler:
             fg = np.zeros(n, complex)
             fg[h] = 1j * b.mass * tr.gravity * np.exp(1j * b.axis_angle)
             fg[v] = -b.mass * tr.gravity * np.exp(1j * b.axis_angle)
-            force(W / (2 * math.pi) if rotating else 0.0, fg)
+            forcing.append((W / (2 * math.pi) if rotating else 0.0, fg))
             if rotating and tr.centrifugal and np.any(b.center):
                 fc = rot(b.axis_angle).T @ (b.mass * W ** 2 * b.center)
                 vec = np.zeros(n)
                 vec[h], vec[v] = fc
-                force(0.0, vec)
+                forcing.append((0.0, vec))
         for ld in tr.loads:
             vec = np.zeros(n)
             vec[self.idx[f"{ld.body}.x"]] = ld.torque / tr.body(ld.body).r_ref
-            force(0.0, vec)
+            forcing.append((0.0, vec))
+        return M, G, Kw, forcing
 
-        meshes = []
+    def mesh_couplings(self) -> list[MeshCoupling]:
+        tr, out = self.train, []
         for m in tr.meshes:
-            w = m.direction @ (self.point_rows(m.a, m.point) - self.point_rows(m.b, m.point))
+            st = tr.body(m.a).station
+            w = m.direction @ (self.point_rows(m.a, m.point, st) - self.point_rows(m.b, m.point, st))
             if m.lever_arms is not None:  # lumped literature form: prescribed lever arms, sense from geometry
                 for body, arm in zip((m.a, m.b), m.lever_arms):
                     j = self.idx[f"{body}.x"]
                     w[j] = math.copysign(arm / tr.body(body).r_ref, w[j])
-            Km += m.stiffness.k_mean * np.outer(w, w)
-            Cm += m.damping * np.outer(w, w)
             kappa = m.stiffness.complex_harmonics(m.phase)
             eps = Lines.from_pairs([f for f, _ in m.error_lines], [a for _, a in m.error_lines]) \
                 if m.error_lines else Lines.zero()
-            meshes.append(MeshCoupling(m.name, m.stage, m.kind, m.planet, w, m.stiffness.k_mean, kappa,
-                                       m.frequency, m.damping, eps))
+            out.append(MeshCoupling(m.name, m.stage, m.kind, m.planet, w, m.stiffness.k_mean, kappa,
+                                    m.frequency, m.damping, eps))
+        return out
 
-        bearings = []
-        for br in tr.bearings:
-            U = self.point_rows(br.journal, br.point) - self.housing_rows(br.housing, br.point)
-            Kb += U.T @ br.K @ U
-            Cb += U.T @ br.C @ U
-            if np.any(br.offset):
-                force(0.0, U.T @ br.K @ br.offset)
-            bearings.append(BearingCoupling(br.name, U, br.K, br.C, np.asarray(br.offset, float), br.frame,
-                                            br.report, dict(br.info), Uj=self.point_rows(br.journal, br.point),
-                                            Uh=self.housing_rows(br.housing, br.point),
-                                            journal_frame=tr.body(br.journal).frame, housing=br.housing))
+    def bearing_coupling(self, br) -> Coupling:
+        tr = self.train
+        jb = tr.body(br.journal)
+        station = jb.station if br.station is None else br.station
+        Uj = self.point_rows(br.journal, br.point, station)
+        point_xyz = np.array([station, br.point[1], br.point[0]])
+        if br.housing is None:
+            Uh, ref, hxyz = np.zeros((2, self.n)), "ground", point_xyz
+        elif br.housing.startswith("case:"):
+            master = br.housing.split(":", 1)[1]
+            Uh = self.case_rows([master], point_xyz, br.transport)
+            hxyz = point_xyz if br.transport else self.master_xyz([master])
+            ref = "case"
+        else:
+            Uh, ref, hxyz = self.point_rows(br.housing, br.point, station), "body", point_xyz
+        return Coupling(br.name, "bearing", Uj, Uh, br.K, br.C, br.frame, jb.frame, np.asarray(br.offset, float),
+                        tr.frame_coupling, br.report, dict(br.info), br.housing, ref, hxyz, br.journal)
 
+    def support_coupling(self, s) -> Coupling:
+        tr = self.train
+        b = tr.body(s.body)
+        Uj = self.point_rows(s.body, b.center, b.station)   # arm = 0: translation only
+        point_xyz = np.array([b.station, b.center[1], b.center[0]])
+        frame = s.frame or b.frame
+        if s.reference == "ground":
+            Uh = np.zeros((2, self.n))
+        elif s.reference == "case":
+            Uh = self.case_rows(s.masters, point_xyz) if s.masters else np.zeros((2, self.n))
+            if frame == "carrier" and np.any(Uh):
+                raise ValueError(f"support {s.name}: a carrier-frame spring cannot reference the (fixed) case")
+        else:
+            raise ValueError(f"support {s.name}: reference {s.reference!r}; choose case or ground")
+        return Coupling(s.name, "support", Uj, Uh, s.k * np.eye(2), s.c * np.eye(2), frame, b.frame,
+                        law=tr.frame_coupling, report=False, info={"reference": s.reference,
+                                                                   "masters": list(s.masters)},
+                        housing=None, reference=s.reference, housing_xyz=point_xyz, journal=s.body)
+
+    def assemble(self) -> LinearSystem:
+        tr, n = self.train, self.n
+        W = tr.carrier_speed
+        M, G, Kw, forcing = self.inertia()
+        meshes = self.mesh_couplings()
+        Km, Cm = np.zeros((n, n)), np.zeros((n, n))
+        for m in meshes:
+            Km += m.k_mean * np.outer(m.w, m.w)
+            Cm += m.c * np.outer(m.w, m.w)
+        Kb, Cb = np.zeros((n, n)), np.zeros((n, n))
+        couplings = [self.bearing_coupling(br) for br in tr.bearings] + [self.support_coupling(s) for s in tr.supports]
+        periodic: dict[int, list] = {}
+        fH = abs(W) / (2 * math.pi)
+        for c in couplings:
+            for h, Kh, Ch in c.harmonics(W):
+                if h == 0:
+                    Kb += Kh
+                    Cb += Ch
+                else:
+                    acc = periodic.setdefault(h, [np.zeros((n, n), complex), np.zeros((n, n), complex)])
+                    acc[0] += Kh if W >= 0 else np.conj(Kh)
+                    acc[1] += Ch if W >= 0 else np.conj(Ch)
+            for h, vec in c.offset_force_lines():
+                forcing.append((h * fH, vec if W >= 0 else np.conj(vec)))
         for s in tr.torsion_springs:
             w = self.rotation_row(s.a) - (self.rotation_row(s.b) if s.b else 0.0)
             Kb += s.k * np.outer(w, w)
             Cb += s.c * np.outer(w, w)
-        grounded = []
-        for s in tr.supports:
-            b = tr.body(s.body)
-            U = self.point_rows(s.body, b.center)  # arm = 0: translation only
-            Kb += s.k * U.T @ U
-            Cb += s.c * U.T @ U
-            grounded.append((s.name, U, s.k, s.c, b.frame))
-
         if self.case is not None:
             sl = slice(self.idx[f"case.{self.case.dof_names[0]}"], n)
             M[sl, sl] += self.case.M
             Kb[sl, sl] += self.case.K
             Cb[sl, sl] += self.case.C
-
-        forces = Lines.from_pairs(F_pairs_f, np.array(F_pairs_a).reshape(len(F_pairs_f), n), (n,)) \
-            if F_pairs_f else Lines.zero((n,))
-        return LinearSystem(self.dof_names, M, G, Kw, Kb, Cb, Km, Cm, W, meshes, bearings, forces,
-                            dict(tr.frequencies_Hz), tr, supports=grounded)
+        # round-off harmonics (an isotropic film: R(φ)ᵀkR(φ) = k) are dropped, relative to the mean's scale
+        scale_K, scale_C = np.abs(Kb).max(initial=0.0), np.abs(Cb).max(initial=0.0)
+        harmonics = [FrameHarmonic(h * fH, h, K, C) for h, (K, C) in sorted(periodic.items())
+                     if np.abs(K).max() > 1e-12 * scale_K or np.abs(C).max() > 1e-12 * scale_C]
+        forces = Lines.from_pairs([f for f, _ in forcing], np.array([a for _, a in forcing], complex).reshape(len(forcing), n),
+                                  (n,)) if forcing else Lines.zero((n,))
+        return LinearSystem(self.dof_names, M, G, Kw, Kb, Cb, Km, Cm, W, meshes, couplings, forces,
+                            dict(tr.frequencies_Hz), tr, harmonics, dict(self.masters))
 
 
 def assemble(train: GearTrain) -> LinearSystem:

@@ -23,6 +23,7 @@ import numpy as np
 from . import gears as G
 from .config import GearboxConfig
 from .kinematics import Kinematics, compound_kinematics
+from .layout import derive_stations
 from .model import Bearing, Body, GearTrain, Load, Mesh, Support, TorsionSpring
 from .stage import e_r, e_t, mesh_phases, planet_angles, planet_ring_line, sun_planet_line
 from .units import ConfigError
@@ -115,6 +116,7 @@ def build_train(cfg: GearboxConfig, case=None, bearing_loads: dict | None = None
     springs: list[TorsionSpring] = []
     supports: list[Support] = []
 
+    st_ = derive_stations(case, cfg.differential.face_width, rec)
     tout = kin.torque_out
     d_shaft = rec("geometry.carrier_journal_diameter", shaft_diameter(tout, cfg.masses.shaft_allowable_shear), "m",
                   "d = (16·T_out/(π·τ_allow))^(1/3)")
@@ -163,15 +165,16 @@ def build_train(cfg: GearboxConfig, case=None, bearing_loads: dict | None = None
         e_s = rec(f"eccentricity.{sun}", ecc(rs), "m", "F_r/2, F_r = 0.8·F_p (ISO 1328-1/-2, grade Q)")
         e_r_ = rec(f"eccentricity.{ring}", ecc(rr), "m", "F_r/2, F_r = 0.8·F_p (ISO 1328-1/-2, grade Q)")
         e_p = rec(f"eccentricity.{ptag}", ecc(rp), "m", "F_r/2, F_r = 0.8·F_p (ISO 1328-1/-2, grade Q)")
-        sun_body = Body(sun, frame, ms, Is, rbs, speed=w_s, eccentricity=e_s)
-        ring_body = Body(ring, frame, mr, Ir, rbr, speed=w_r, eccentricity=e_r_)
+        x_plane = st_.differential if sname == "differential" else st_.encased
+        sun_body = Body(sun, frame, ms, Is, rbs, speed=w_s, eccentricity=e_s, station=x_plane)
+        ring_body = Body(ring, frame, mr, Ir, rbr, speed=w_r, eccentricity=e_r_, station=x_plane)
         planets = []
         for i, psi in enumerate(psis, 1):
             name = f"{ptag}{i}"
             m_i = rec(f"mass.{name}", mp, "kg", "steel annulus: pitch radius to journal bore (planet_pin_ratio·root dia.)")
             I_i = rec(f"inertia.{name}", Ip, "kg·m²", "annulus ½m(ro²+ri²)")
             planets.append(Body(name, frame, m_i, I_i, rbp, center=R * e_r(psi), axis_angle=psi, speed=w_p,
-                                eccentricity=e_p))
+                                eccentricity=e_p, station=x_plane))
         bodies_stage = [sun_body] + planets + [ring_body]
 
         # meshes
@@ -226,8 +229,13 @@ def build_train(cfg: GearboxConfig, case=None, bearing_loads: dict | None = None
     n1 = cfg.differential.n_planets
     mc = rec("mass.c", m_pl + n1 * m_pin, "kg", "two cheek plates (carrier_plate_ratio·b thick, to R + 0.6·r_p) + pins")
     Ic = rec("inertia.c", I_pl + n1 * m_pin * dR ** 2, "kg·m²", "plates ½m(ro²+ri²) + pins m·R²")
+    b_d = cfg.differential.face_width
+    Idc = rec("inertia_transverse.c", m_pl * ((dR + 0.6 * rp1) ** 2 + (d_shaft / 2) ** 2) / 4
+              + m_pl * (t_plate ** 2 / 12 + (b_d / 2 + t_plate / 2) ** 2) + n1 * m_pin * (b_d ** 2 / 12 + dR ** 2 / 2),
+              "kg·m²", "plates ¼m(ro²+ri²) + m(t²/12 + (b/2 + t/2)²) + pins m(b²/12 + R²/2), about the differential plane")
+    tilt = cfg.coupling.carrier_tilt
     # the carrier is the last gear-train body (paper Eq. 1 order); insert after f2
-    bodies.append(Body("c", "carrier", mc, Ic, dR))
+    bodies.append(Body("c", "carrier", mc, Ic, dR, station=st_.carrier, tilt=tilt, inertia_transverse=Idc if tilt else 0.0))
 
     def coupling(a: str, b: str, t: G.Toothing | None, j: int, width: float, key: str):
         tt = t
@@ -250,10 +258,13 @@ def build_train(cfg: GearboxConfig, case=None, bearing_loads: dict | None = None
     k_cl = rec("k_torsion.c-load", cfg.material.shear_modulus * math.pi * d_shaft ** 4 / 32 / cfg.masses.output_shaft_length,
                "N·m/rad", "output shaft G·J/L to the (stiff) load, K_cL of Eq. 23")
     springs.append(TorsionSpring("c-load", "c", None, k_cl, 2 * fl.damping_ratio * math.sqrt(k_cl * Ic)))
+    ref = cfg.coupling.support_reference
     for name in ("r1", "s2", "r2"):
         bd = next(x for x in bodies if x.name == name)
         k = rec(f"k_support.{name}", fl.support_stiffness, "N/m", "floating.support_stiffness (K_r1, K_s2, K_r2)")
-        supports.append(Support(f"{name}-support", name, k, 2 * fl.damping_ratio * math.sqrt(k * bd.mass)))
+        masters = st_.nearest_masters(bd.station) if ref == "case" else ()
+        supports.append(Support(f"{name}-support", name, k, 2 * fl.damping_ratio * math.sqrt(k * bd.mass),
+                                reference=ref, masters=masters, frame="fixed"))
 
     # journal bearings
     from .bearings import JournalBearingGeometry, bearing_coefficients, oil_viscosity
@@ -264,7 +275,7 @@ def build_train(cfg: GearboxConfig, case=None, bearing_loads: dict | None = None
     g = cfg.operating.gravity
     bodies_by = {x.name: x for x in bodies}
 
-    def journal(name, journal_body, housing, point, frame, speed, D, L, rigid_load, offset):
+    def journal(name, journal_body, housing, point, frame, speed, D, L, rigid_load, offset, station, transport=True):
         load = np.asarray(loads.get(name, rigid_load), float)
         if np.linalg.norm(load) < 1.0:  # an unloaded film (e.g. gravity off): coefficients at a 1 N load
             load = np.array([0.0, -1.0])
@@ -285,7 +296,8 @@ def build_train(cfg: GearboxConfig, case=None, bearing_loads: dict | None = None
             info = {"source": f"{co.theory} journal bearing", "D_m": D, "L_m": L, "c_m": c_r,
                     "eccentricity": co.eccentricity, "sommerfeld": co.sommerfeld, "load_N": load.tolist(),
                     "speed_rad_s": spd}
-        bearings.append(Bearing(name, journal_body, housing, point, K, C, frame, offset=offset, info=info))
+        bearings.append(Bearing(name, journal_body, housing, point, K, C, frame, offset=offset, info=info,
+                                station=station, transport=transport))
 
     for sname, prefix, frame in (("differential", "planet_diff_", "carrier"), ("encased", "planet_enc_", "fixed")):
         si = stage_info[sname]
@@ -299,12 +311,17 @@ def build_train(cfg: GearboxConfig, case=None, bearing_loads: dict | None = None
             housing = "c" if sname == "differential" else f"case:m{i}"
             rigid = 2 * tangential * si["sense"] * e_t(psi) + np.array([0.0, -pb.mass * g])
             off = cfg.errors.pin_position_error * e_t(psi) if i == 1 else np.zeros(2)
-            journal(f"{prefix}{i}", pname, housing, pb.center, frame, pb.speed, D, L, rigid, off)
+            journal(f"{prefix}{i}", pname, housing, pb.center, frame, pb.speed, D, L, rigid, off, pb.station,
+                    transport=cfg.coupling.encased_pins == "rigid_pin")
     wsum = (mc + sum(bodies_by[p].mass for p in stage_info["differential"]["planets"]) + bodies_by["s1"].mass) * g
-    for name, master in (("input", "case:in"), ("output", "case:out")):
-        # fixed-frame load: weight of carrier, differential planets and floating sun, shared equally
+    span = st_.output_journal - st_.input_journal
+    share_out = (st_.carrier - st_.input_journal) / span if tilt and span > 0 else 0.5
+    for name, master, share, x_j in (("input", "case:in", 1.0 - share_out, st_.input_journal),
+                                      ("output", "case:out", share_out, st_.output_journal)):
+        # fixed-frame load estimate: weight of carrier, differential planets and floating sun, by the lever rule
+        # about the carrier mass centre (equal shares without tilt); the static solution then replaces it
         journal(name, "c", master, np.zeros(2), "fixed", kin.omega_c, d_shaft,
-                bc.carrier_length_ratio * d_shaft, np.array([0.0, -wsum / 2]), np.zeros(2))
+                bc.carrier_length_ratio * d_shaft, np.array([0.0, -wsum * share]), np.zeros(2), x_j)
 
     unused = set(cfg.overrides) - rec.used
     if unused:
@@ -318,7 +335,8 @@ def build_train(cfg: GearboxConfig, case=None, bearing_loads: dict | None = None
     loads_t = [Load("s1", kin.torque_s1), Load("c", -kin.torque_out)]
     return GearTrain(bodies, meshes, bearings, springs, supports, loads_t, carrier_speed=kin.omega_c,
                      gravity=g, case=case, centrifugal=True, frequencies_Hz=kin.frequencies_Hz,
-                     stages=stage_info, derivations=rec.rows)
+                     stages=stage_info, derivations=rec.rows, frame_coupling=cfg.coupling.carrier_bearing_coupling,
+                     drive_line=("c-load",), case_points=dict(st_.case_points))
 
 
 @lru_cache(maxsize=512)

@@ -1,5 +1,6 @@
-"""The Fourier (line-by-line frequency response) solution of the LTI equations equals a direct time
-integration (scipy solve_ivp) of the same LTI equations once transients have decayed."""
+"""The Fourier (line-by-line) solution of the equations it solves — mean mesh stiffness, the bearing law
+as the system writes it (periodic in the carrier angle for the carrier journals under the exact law) —
+equals a direct time integration (scipy solve_ivp) of the same equations once transients have decayed."""
 import dataclasses
 import math
 
@@ -16,17 +17,19 @@ from conftest import rigid_system
 
 
 def _ivp(system, lines, q0, v0, t_end, t_eval, rtol=1e-10):
-    M, D, K = system.M, system.D, system.K
-    Minv = np.linalg.inv(M)
+    """Integrate M q̈ + D(t) q̇ + K(t) q = F(t): forcing ``lines`` (DC included), the mesh stiffness at its
+    mean, the bearing law's periodic part (if any) exactly."""
+    from mbs.solvers.periodic import PeriodicModel
+    pm = PeriodicModel.of(system, meshes=False)
+    Minv = np.linalg.inv(system.M)
     n = system.n
-    dc, ac = lines.split_dc() if hasattr(lines, "split_dc") else (None, lines)
     w = 2 * math.pi * lines.freqs
     A = lines.amps
-    F0 = K @ static_solution(system)
 
     def rhs(t, y):
         q, v = y[:n], y[n:]
-        F = F0 + (A.T @ np.exp(1j * w * t)).real
+        K, D = pm.stiffness_at(t)
+        F = (A.T @ np.exp(1j * w * t)).real
         return np.concatenate([v, Minv @ (F - D @ v - K @ q)])
 
     return solve_ivp(rhs, (0.0, t_end), np.concatenate([q0, v0]), method="DOP853", rtol=rtol, atol=1e-16,
@@ -55,23 +58,23 @@ def test_lumped_stage_fourier_equals_time_integration_after_transients():
     t_end = (math.ceil((16.0 / decay) / T) + 2) * T   # settle e^-16, then two periods to compare
     t_eval = t_end - 2 * T + np.linspace(0, 2 * T, 201)
     sol = _ivp(s, lines, q0, np.zeros(s.n), t_end, t_eval)
-    q_f = q0[:, None] + X.evaluate(t_eval)
+    q_f = X.evaluate(t_eval)
     dyn = np.abs(q_f - q0[:, None]).max()
     err = np.abs(sol.y[: s.n] - q_f).max()
     assert err < 1e-4 * dyn, f"max error {err:.3g} vs dynamic amplitude {dyn:.3g}"
 
 
 def test_full_model_fourier_solution_satisfies_the_lti_equations():
-    """Full compound train (rigid case): start the integrator on the Fourier solution at t = 0; if that
-    solution is the particular solution, the trajectory stays on it (no homogeneous part is excited).
-    6 differential mesh periods; tolerance 1e-4 of the dynamic amplitude."""
+    """Full compound train (rigid case, exact bearing law): start the integrator on the Fourier solution at
+    t = 0; if that solution is the particular solution, the trajectory stays on it (no homogeneous part is
+    excited).  6 differential mesh periods; tolerance 1e-4 of the dynamic amplitude."""
     cfg, s = rigid_system()
     q0 = static_solution(s)
     lines = excitation_lines(s, q0)
     X = frequency_response(s, lines)
     T1 = 1.0 / s.frequencies_Hz["f1"]
     t_eval = np.linspace(0, 6 * T1, 61)
-    qf = q0[:, None] + X.evaluate(t_eval)
+    qf = X.evaluate(t_eval)
     vf = X.derivative().evaluate(np.array([0.0]))[:, 0]
     sol = _ivp(s, lines, qf[:, 0], vf, t_eval[-1], t_eval, rtol=1e-10)
     dyn = np.abs(qf - q0[:, None]).max()

@@ -13,14 +13,15 @@ CFG = '[bearings]\ntheory = "short"\n'
 
 def test_shell_mode_rises_with_isolator_stiffness():
     """Gear-train modes stay put while the inner-shell mode on its isolators moves up with stiffness
-    (the shell is also held through the bearings by the floating members' grounded supports, so it is
-    not a bare √(n·k/M) oscillator)."""
+    (the train rides on the shell through its bearings and the floating members' case-referenced
+    supports, so it is not a bare √(n·k/M) oscillator).  The two lowest modes (≈1.3 Hz, the carrier's
+    tilt on its lightly loaded journals near half the carrier speed) do not involve the isolators."""
     cfg = loads(CFG + '[case]\nisolator_damping = "100 N*s/m"\n')   # lightly damped: an oscillatory shell mode
     ks = np.array([1e6, 4e6, 16e6])
     m = run_isolator_map(cfg, "isolator_stiffness_N_m", ks, case_factory=lumped_twin_layer_case, n_modes=30)
     F = m.frequencies_Hz
     moved = np.where(np.abs(F[2] - F[0]) > 0.01 * F[0])[0]
-    assert len(moved) >= 1 and moved[0] > 5            # the lowest gear-train modes do not move
+    assert len(moved) >= 1 and moved[0] >= 2           # the lowest gear-train modes do not move
     np.testing.assert_allclose(F[:, :moved[0]], np.repeat(F[[0], :moved[0]], 3, axis=0), rtol=1e-2)
     k = moved[0]
     assert F[0, k] < F[1, k] < F[2, k]
@@ -35,8 +36,8 @@ def test_counts_validated():
 
 def test_soft_isolators_transmit_less_force_to_the_foundation():
     """Same train, isolators 1000× stiffer (near-rigid mounting): more dynamic force reaches the
-    foundation; with soft isolators the transmissibility drops (the floating members' grounded supports,
-    paper Eq. 17/19/21, bypass the isolators and set a floor)."""
+    foundation; with soft isolators the transmissibility drops (everything the train puts into the case,
+    its bearings and the floating members' case-referenced supports alike, passes the isolators)."""
     cfg = loads(CFG + "[solver]\nn_mesh_periods = 100\n")
     tr = {}
     for k in (7.3e6, 7.3e9):

@@ -269,3 +269,72 @@ def test_cp12_planet_modes_stay_repeated_at_speed():
         assert all(len(g) in (1, n - 3) for g in groups)
     assert len(repeated[5]) == len(repeated[6]) == 3
     np.testing.assert_allclose(repeated[5], repeated[6], rtol=1e-9)
+
+
+# ---------------------------------------------------------------------------------------------------
+# A tilting rotor (the carrier on its two journals): the rotating-frame tilt terms against the fixed-frame
+# closed form, and Exudyn's 3D rigid body (which knows nothing of G, Kω) against the same closed form.
+TILT = dict(W=100.0, Id=2.0, Ip=3.0, k=1e6, a=0.3, m=50.0)
+
+
+def tilting_rotor(W=TILT["W"]):
+    """A carrier-frame rigid rotor (I_d, I_p) tilting on two isotropic fixed-frame journals at ±a, spin held by a
+    torsion spring to ground."""
+    from mbs.model import TorsionSpring
+    p = TILT
+    body = Body("c", "carrier", p["m"], p["Ip"], 0.1, tilt=True, inertia_transverse=p["Id"], station=0.0)
+    K = p["k"] * np.eye(2)
+    brs = [Bearing(n, "c", None, np.zeros(2), K, np.zeros((2, 2)), "fixed", station=x) for n, x in
+           (("in", -p["a"]), ("out", p["a"]))]
+    return assemble(GearTrain([body], [], brs, [TorsionSpring("drive", "c", None, 1e6)], [], [], carrier_speed=W,
+                              gravity=0.0, centrifugal=False))
+
+
+def whirl_roots(W):
+    """Fixed frame, I_d α̈ − I_pΩJα̇ + k_θα = 0 (k_θ = 2ka²): the forward and backward tilt whirl ω [rad/s]."""
+    p = TILT
+    kt = 2 * p["k"] * p["a"] ** 2
+    d = math.sqrt((p["Ip"] * W) ** 2 + 4 * p["Id"] * kt)
+    return (p["Ip"] * W + d) / (2 * p["Id"]), (-p["Ip"] * W + d) / (2 * p["Id"])
+
+
+def test_rotating_frame_tilt_terms_reproduce_the_fixed_frame_whirl():
+    """(2I_d − I_p)ΩJ and (I_p − I_d)Ω² on the carrier-frame tilts: the rotating-frame tilt frequencies are the
+    fixed-frame forward and backward whirl shifted by the frame speed, |ω_f − Ω| and ω_b + Ω (1e-12)."""
+    for W in (0.0, 100.0, 400.0):
+        s = tilting_rotor(W)
+        md = run_modal(s, damped=False)
+        tilt = sorted(f for k, f in enumerate(md.natural_frequencies_Hz * 2 * math.pi)
+                      if md.dominant_dofs(k, 1)[0] in ("c.rH", "c.rV"))
+        wf, wb = whirl_roots(W)
+        np.testing.assert_allclose(tilt, sorted([abs(wf - W), wb + W]), rtol=1e-12)
+
+
+def test_exudyn_rigid_body_tilt_follows_the_closed_form():
+    """Exudyn's NodeRigidBodyRxyz carrier (gyroscopic moments from its own 3D dynamics), released with a small tilt:
+    the fixed-frame tilt history equals the closed-form free whirl of I_d α̈ − I_pΩJα̇ + k_θα = 0 over 0.19 s
+    (~12 periods of the faster whirl; generalized-α without numerical damping at h = 16 µs: phase error
+    ≈ (ωh)²/12 per radian ≈ 3e-6, 2.3e-4 of the amplitude at the end; the opposite gyroscopic sign would be
+    off by 2: tolerance 1e-3)."""
+    import scipy.linalg as sla
+    from mbs.lines import Lines
+    from mbs.solvers.transient import TransientOptions, run_transient
+    p, W = TILT, TILT["W"]
+    s = tilting_rotor(W)
+    q0 = np.zeros(s.n)
+    q0[s.index("c.rH")] = 1e-4                                        # released tilted (carrier frame = fixed at t=0)
+    X = Lines(np.zeros(1), q0[None, :].astype(complex))
+    r = run_transient(s, TransientOptions(n_periods=3, samples_per_period=100, steps_per_sample=40,
+                                          initial="exact", initial_lines=X, settle=0.0, rho_inf=1.0))
+    # closed form in the fixed frame, state [α, α̇]: released at rest in the carrier frame, so in the fixed frame
+    # α̇(0) = Ω J α(0) (it turns with the frame)
+    kt = 2 * p["k"] * p["a"] ** 2
+    J = np.array([[0.0, -1.0], [1.0, 0.0]])
+    A = np.block([[np.zeros((2, 2)), np.eye(2)], [-kt / p["Id"] * np.eye(2), p["Ip"] * W / p["Id"] * J]])
+    a0 = np.array([1e-4, 0.0])
+    x0 = np.concatenate([a0, W * J @ a0])
+    ref = np.array([(sla.expm(A * t) @ x0)[:2] for t in r.t])       # fixed frame
+    beta = r.q[[s.index("c.rH"), s.index("c.rV")]]
+    c, sn = np.cos(W * r.t), np.sin(W * r.t)
+    alpha = np.vstack([c * beta[0] - sn * beta[1], sn * beta[0] + c * beta[1]])   # carrier -> fixed frame
+    assert np.abs(alpha - ref.T).max() < 1e-3 * 1e-4, np.abs(alpha - ref.T).max()

@@ -51,7 +51,7 @@ def test_harmonic_balance_equals_long_time_integration_of_the_periodic_system():
     assert sol.residual < 1e-8
 
 
-def _rotating_body_on_fixed_bearing():
+def _rotating_body_on_fixed_bearing(law="exact"):
     """One carrier-frame body (the carrier, turning at Ω) on an anisotropic, cross-coupled fixed-frame bearing."""
     W = 30.0
     body = Body("c", "carrier", mass=50.0, inertia=1.0, r_ref=0.1, torsion=False)
@@ -59,28 +59,31 @@ def _rotating_body_on_fixed_bearing():
     C = np.array([[3e4, 5e3], [5e3, 6e4]])
     br = Bearing("output", "c", None, np.zeros(2), K, C, "fixed")
     tr = GearTrain([body], [], [br], [], [], [], carrier_speed=W, gravity=9.81, centrifugal=False,
-                   frequencies_Hz={"fH": W / 2 / math.pi})
+                   frequencies_Hz={"fH": W / 2 / math.pi}, frame_coupling=law)
     return assemble(tr), K
 
 
 def test_exact_frame_coupling_reproduces_fixed_frame_statics():
     """In the fixed frame a body on a bearing under gravity sits still: u = K⁻¹(−M g e_Y) and the bearing
     carries exactly M·g.  In carrier-frame coordinates that is a rotating offset, which the paper's LTI
-    coupling gets wrong and the exact coupling gets right (to solver precision)."""
-    s, K = _rotating_body_on_fixed_bearing()
-    r = run_periodic(s, t=np.linspace(0, 0.4, 400))
-    F = Results.from_response(r).bearing["output"]
-    np.testing.assert_allclose(F[0], 0.0, atol=1e-6 * 50 * 9.81)
-    np.testing.assert_allclose(F[1], -50 * 9.81, rtol=1e-9)
-    # fixed-frame displacement R(Ωt)·x is the static deflection
-    x = r.q[[s.index("c.H"), s.index("c.V")]]
-    c, sn = np.cos(s.Omega * r.t), np.sin(s.Omega * r.t)
-    X = np.vstack([c * x[0] - sn * x[1], sn * x[0] + c * x[1]])
-    np.testing.assert_allclose(X, np.linalg.solve(K, [0.0, -50 * 9.81])[:, None] * np.ones_like(r.t), rtol=1e-8,
-                               atol=1e-15)
-    # the paper's LTI coupling: the same gravity gives a bearing force turning at fH instead
+    coupling gets wrong and the exact law gets right (to solver precision) — in the exact periodic solver
+    and in the frame-exact line solve of the Fourier method alike."""
     from mbs.solvers.fourier import run_fourier
-    Fp = Results.from_response(run_fourier(s, t=r.t)).bearing["output"]
+    s, K = _rotating_body_on_fixed_bearing()
+    t = np.linspace(0, 0.4, 400)
+    for r in (run_periodic(s, t=t), run_fourier(s, t=t)):
+        F = Results.from_response(r).bearing["output"]
+        np.testing.assert_allclose(F[0], 0.0, atol=1e-6 * 50 * 9.81)
+        np.testing.assert_allclose(F[1], -50 * 9.81, rtol=1e-9)
+        # fixed-frame displacement R(Ωt)·x is the static deflection
+        x = r.q[[s.index("c.H"), s.index("c.V")]]
+        c, sn = np.cos(s.Omega * r.t), np.sin(s.Omega * r.t)
+        X = np.vstack([c * x[0] - sn * x[1], sn * x[0] + c * x[1]])
+        np.testing.assert_allclose(X, np.linalg.solve(K, [0.0, -50 * 9.81])[:, None] * np.ones_like(r.t), rtol=1e-8,
+                                   atol=1e-15)
+    # the paper's Eq. 5: the same gravity gives a bearing force turning at fH instead
+    sp, _ = _rotating_body_on_fixed_bearing("paper")
+    Fp = Results.from_response(run_fourier(sp, t=t)).bearing["output"]
     assert np.ptp(Fp[1]) > 0.5 * 50 * 9.81
 
 

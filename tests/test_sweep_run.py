@@ -163,13 +163,17 @@ def test_local_cluster_equals_serial_bit_for_bit(reference, tmp_path):
 
 
 def test_failed_cases_are_recorded_and_do_not_stop_the_sweep(tmp_path):
-    # without gravity the carrier journals are unloaded and whirl: the model is refused as unstable
-    text = SWEEP.replace('"case.n_isolators" = [3, 18]', '"operating.gravity" = [9.81, 0.0]').replace(
-        '{ start = "1 kN*m", stop = "3 kN*m", num = 3 }', '["1 kN*m"]')
+    # without gravity the carrier journals are unloaded; the paper's Eq. 5 law then predicts a growing
+    # half-speed whirl of the carrier (Re λ ≈ +0.013 1/s) that the exact law does not (≈ −0.002 1/s): the
+    # Eq. 5 model is refused as unstable
+    text = SWEEP.replace('"case.n_isolators" = [3, 18]',
+                         '"coupling.carrier_bearing_coupling" = ["exact", "paper"]').replace(
+        '{ start = "1 kN*m", stop = "3 kN*m", num = 3 }', '["1 kN*m"]').replace(
+        'solver.n_mesh_periods = 10', 'solver.n_mesh_periods = 10\noperating.gravity = 0.0')
     rep = run_sweep(loads_spec(text), tmp_path, executor=SerialExecutor(), figures=False)
     assert (rep.computed, rep.done, rep.failed) == (2, 1, 1)
     st = ResultStore(tmp_path).status()
-    assert st["failed"][0]["values"] == {"operating.input_torque": 1000.0, "operating.gravity": 0.0}
+    assert st["failed"][0]["values"] == {"operating.input_torque": 1000.0, "coupling.carrier_bearing_coupling": "paper"}
     assert st["failed"][0]["error"]["type"] == "UnstableSystem" and "unstable" in st["failed"][0]["error"]["message"]
     ds = xr.open_dataset(tmp_path / "sweep.nc", engine="h5netcdf")
     assert ds["status"].values.ravel().tolist() == ["done", "failed"]

@@ -1,22 +1,13 @@
-"""Full coupled model: Exudyn transient (inertial frame) vs the Fourier steady state, and where
-the paper's LTI approximation causes the difference.
+"""Full coupled model: Exudyn transient (inertial frame) vs the exact periodic steady state and the
+Fourier steady state, and where the paper's method causes the difference.
 
-Reference for the cause: a harmonic-balance iteration of the SAME linear system keeping
-ΔK_m(t)·ΔX(t) (exact products of line spectra, :class:`mbs.lines.Lines`), with the carrier
-journals as the linear system writes them (paper Eq. 5).  The transient run with the same
-journal law (``carrier_bearings="paper"``) must agree with it; the Fourier solution (which drops
-ΔK·ΔX) does not.  Measured on the rigid-case baseline (40 differential mesh periods):
-
-=====================  ==========  ==========  ==============
-quantity               transient   Fourier     HB (ΔK·ΔX)
-=====================  ==========  ==========  ==============
-rp1 max force [N]      21 144      25 829      21 143
-input bearing RMS [N]  1 512       2 102       1 511
-LSC differential B     1.0039      1.117       1.0039
-=====================  ==========  ==========  ==============
-
-so dropping ΔK·ΔX (Eq. 27) is what moves the differential-stage LSC and the carrier-journal
-forces; the exact fixed-frame journal law changes the carrier journals by a further few 0.1 %.
+Reference: the exact periodic solver (:mod:`mbs.solvers.periodic`: harmonic balance of the SAME linear
+system keeping ΔK_m(t)·ΔX(t) and the bearing law as the system writes it).  The transient (an
+independent integration in the inertial frame, the carrier really turning, its tilt a 3D Exudyn
+rigid body) must agree with it under either bearing law; the Fourier solution (which drops ΔK·ΔX,
+Eq. 27) does not where ΔK·ΔX matters.  Measured on the rigid-case baseline (40 differential mesh
+periods, exact law): input-journal RMS transient 2542 N, Fourier 3888 N; differential LSC B 1.0030 vs
+1.1337, so dropping ΔK·ΔX is what moves the differential-stage LSC and the carrier-journal forces.
 """
 from __future__ import annotations
 
@@ -26,30 +17,13 @@ import pytest
 from conftest import rigid_system
 from mbs import api
 from mbs.config import loads
-from mbs.lines import Lines
 from mbs.response import Response
 from mbs.results import Results
-from mbs.solvers.fourier import excitation_lines, frequency_response, run_fourier, static_solution
+from mbs.solvers.fourier import run_fourier, static_state
+from mbs.solvers.periodic import solve_periodic
 from mbs.solvers.transient import TransientOptions, run_transient, transient_results
 
-
-def harmonic_balance_with_dk_dx(s, iterations=6, prune=1e-7):
-    """Steady state of M q̈ + D q̇ + (K + ΔK(t)) q = F(t) by fixed-point iteration on line spectra."""
-    q0 = static_solution(s)
-    F0 = excitation_lines(s, q0)
-    X = frequency_response(s, F0)
-    dc = np.zeros(s.n)
-    for _ in range(iterations):
-        extra = Lines.zero((s.n,))
-        for m in s.meshes:
-            _, dk = m.stiffness_lines().split_dc()
-            extra = extra + dk.times(Lines(X.freqs, X.amps @ m.w)).scale(-m.w)
-        dc, ac = extra.split_dc()
-        rhs = F0 + ac
-        a = np.abs(rhs.amps).max(axis=1)
-        keep = a > prune * a.max()
-        X = frequency_response(s, Lines(rhs.freqs[keep], rhs.amps[keep]))
-    return q0 + np.linalg.solve(s.K, dc), X
+PAPER_LAW = '[coupling]\ncarrier_bearing_coupling = "paper"\n'
 
 
 def synthetic_case(n_modes=3, seed=0):
@@ -67,70 +41,61 @@ def synthetic_case(n_modes=3, seed=0):
     return CaseSuperelement(tuple(names), M, K, C, master_names=tuple(masters), master_xyz=np.zeros((len(masters), 3)))
 
 
-def test_static_deflection_reproduced_in_carrier_frame_with_case():
-    """No excitation (constant stiffness, no errors, no gravity): the rotating-frame model is static.
-    The Exudyn run in the inertial frame (carrier turning, planets orbiting, case attached)
-    converted back to the carrier frame stays at X̄, case DOFs included.
-
-    The synthetic case couples its bores, so the encased planets' reactions move the carrier's
-    journal housings and the carrier centre sits off-centre in X̄ (c.H, c.V ≈ 1e-7 m).  The
-    rotating-frame model holds it there with the fixed-frame journals acting in the carrier frame
-    (Eq. 5); the exact law sees a fixed-frame offset, i.e. one that turns in the carrier frame, so
-    X̄ is reproduced exactly with the Eq. 5 law, and to within that offset with the exact law."""
-    cfg = loads('[case]\nmodel = "rigid"\n[operating]\ngravity = "0 m/s**2"\n[mesh]\nharmonics = 0\n'
-                '[errors]\neccentricity = false\npin_position_error = "0 m"\n')
-    s = api.build_system(cfg, case=synthetic_case())
-    ic = [s.index(n) for n in s.dof_names if n.startswith("case.")]
-    assert ic
-    q0 = None
+def test_static_state_reproduced_in_carrier_frame_with_case():
+    """No excitation (constant stiffness, no errors, no gravity): the static state is an equilibrium.
+    With the exact bearing law it is periodic in carrier coordinates (the synthetic case's bores sit off
+    centre in the fixed frame under the encased reactions, so the turning carrier follows them around);
+    with Eq. 5 it is constant.  The Exudyn run in the inertial frame (carrier turning, planets orbiting,
+    case attached), converted back to the carrier frame, stays on it: 1e-6 of its largest value."""
     for law in ("paper", "exact"):
-        r = run_transient(s, TransientOptions(n_periods=10, initial="static", settle=0.0, carrier_bearings=law,
+        cfg = loads('[case]\nmodel = "rigid"\n[operating]\ngravity = "0 m/s**2"\n[mesh]\nharmonics = 0\n'
+                    '[errors]\neccentricity = false\npin_position_error = "0 m"\n'
+                    f'[coupling]\ncarrier_bearing_coupling = "{law}"\n')
+        s = api.build_system(cfg, case=synthetic_case())
+        ic = [s.index(n) for n in s.dof_names if n.startswith("case.")]
+        X = static_state(s)
+        r = run_transient(s, TransientOptions(n_periods=10, initial="exact", initial_lines=X, settle=0.0,
                                               newton_rel_tol=1e-10, newton_abs_tol=1e-6))
-        q0 = r.q_static
-        dev = np.abs(r.q - q0[:, None]).max(axis=1)
-        if law == "paper":
-            assert dev.max() < 1e-6 * np.abs(q0).max(), s.dof_names[int(np.argmax(dev))]
-            assert np.abs(q0[ic]).max() > 0 and dev[ic].max() < 1e-6 * np.abs(q0[ic]).max()
-        else:
-            c_off = np.hypot(q0[s.index("c.H")], q0[s.index("c.V")])
-            assert c_off > 0 and dev.max() < 1.0 * c_off
+        ref = X.evaluate(r.t)
+        dev = np.abs(r.q - ref).max(axis=1)
+        assert dev.max() < 1e-6 * np.abs(ref).max(), (law, s.dof_names[int(np.argmax(dev))])
+        assert np.abs(ref[ic]).max() > 0 and dev[ic].max() < 1e-6 * np.abs(ref[ic]).max()
+        cHV = [s.index("c.H"), s.index("c.V")]
+        fH = abs(s.Omega) / (2 * np.pi)
+        turning = np.abs(X.amps[np.isclose(X.freqs, fH)][:, cHV]).max(initial=0.0)   # the offset turning at fH
+        assert (turning > 0.5 * np.abs(X.split_dc()[0][cHV]).max()) if law == "exact" else turning == 0.0, law
     # the carrier really turned: its inertial angle advanced by Ω·t
     assert r.t[-1] * s.Omega > 0.05
 
 
-def test_full_model_transient_vs_fourier_and_the_lti_cause():
-    cfg, s = rigid_system()
-    runs = {}
-    for law in ("exact", "paper"):
-        r = run_transient(s, TransientOptions(n_periods=40, initial="fourier", settle=0.02, carrier_bearings=law))
-        runs[law] = transient_results(r)
-    t = runs["exact"].t
-    fo = Results.from_response(run_fourier(s, t=t))
-    qh0, X = harmonic_balance_with_dk_dx(s)
-    hb = Results.from_response(Response(s, t, qh0[:, None] + X.evaluate(t), X.derivative().evaluate(t), qh0, "hb"))
-    ex, pa = runs["exact"], runs["paper"]
-    rows = []
-    for name in fo.bearing:
-        rows.append((name, ex.rms_resultant(name), pa.rms_resultant(name), hb.rms_resultant(name), fo.rms_resultant(name)))
-    print("\nbearing RMS |F| [N]: transient exact / transient paper-law / HB(ΔK·ΔX) / Fourier")
-    for r_ in rows:
-        print(f"  {r_[0]:15s} {r_[1]:10.1f} {r_[2]:10.1f} {r_[3]:10.1f} {r_[4]:10.1f}  exact vs Fourier {r_[1] / r_[4] - 1:+.2%}")
-    for st in ("differential", "encased"):
-        print(f"  LSC {st}: {ex.lsc(st)['B']:.4f} {pa.lsc(st)['B']:.4f} {hb.lsc(st)['B']:.4f} {fo.lsc(st)['B']:.4f}")
-    # 1. the transient with the paper's journal law IS the periodic solution of the linear system
-    for name, _, p, h, _f in rows:
-        assert p == pytest.approx(h, rel=2e-3), name
-    for st in ("differential", "encased"):
-        assert pa.lsc(st)["B"] == pytest.approx(hb.lsc(st)["B"], rel=2e-3)
-    # 2. the Fourier solution departs from it where ΔK·ΔX matters (differential stage, carrier journals)
-    assert abs(fo.lsc("differential")["B"] / hb.lsc("differential")["B"] - 1) > 0.05
-    assert abs(fo.rms_resultant("input") / hb.rms_resultant("input") - 1) > 0.1
-    # ... while the planet bearings (dominated by the static load) agree within 1 %
-    for name in [n for n in fo.bearing if n.startswith("planet")]:
-        assert ex.rms_resultant(name) == pytest.approx(fo.rms_resultant(name), rel=1e-2)
-    # 3. the exact fixed-frame law of the carrier journals is a separate, small effect here
-    d_law = abs(ex.rms_resultant("input") / pa.rms_resultant("input") - 1)
-    print(f"  carrier-journal law (exact vs Eq. 5) on input RMS: {d_law:.3%}")
+def test_full_model_transient_vs_exact_and_the_cause_of_the_fourier_difference():
+    """Transient = exact periodic steady state within 2e-3 (bearing RMS, LSC) for both bearing laws;
+    the Fourier solution departs from it where ΔK·ΔX matters (differential LSC > 5 %, carrier journals
+    > 10 %) and agrees on the planet bearings (dominated by their static load) within 1 %."""
+    rms = {}
+    for law, extra in (("exact", ""), ("paper", PAPER_LAW)):
+        _cfg, s = rigid_system(extra)
+        X = solve_periodic(s, tol=1e-8).X
+        tr = transient_results(run_transient(s, TransientOptions(n_periods=40, initial="exact", initial_lines=X,
+                                                                 settle=0.02)))
+        t = tr.t
+        ex = Results.from_response(Response(s, t, None, None, X.split_dc()[0], "exact", lines=X))
+        fo = Results.from_response(run_fourier(s, t=t))
+        print(f"\n{law} law: bearing RMS |F| [N]: transient / exact / Fourier")
+        for name in fo.bearing:
+            print(f"  {name:15s} {tr.rms_resultant(name):10.1f} {ex.rms_resultant(name):10.1f} "
+                  f"{fo.rms_resultant(name):10.1f}")
+            assert tr.rms_resultant(name) == pytest.approx(ex.rms_resultant(name), rel=2e-3), (law, name)
+        for st in ("differential", "encased"):
+            print(f"  LSC {st}: {tr.lsc(st)['B']:.4f} {ex.lsc(st)['B']:.4f} {fo.lsc(st)['B']:.4f}")
+            assert tr.lsc(st)["B"] == pytest.approx(ex.lsc(st)["B"], rel=2e-3), (law, st)
+        assert abs(fo.lsc("differential")["B"] / ex.lsc("differential")["B"] - 1) > 0.05
+        assert abs(fo.rms_resultant("input") / ex.rms_resultant("input") - 1) > 0.1
+        for name in [n for n in fo.bearing if n.startswith("planet")]:
+            assert ex.rms_resultant(name) == pytest.approx(fo.rms_resultant(name), rel=1e-2)
+        rms[law] = ex.rms_resultant("input")
+    d_law = abs(rms["exact"] / rms["paper"] - 1)
+    print(f"  carrier-journal law (exact vs Eq. 5) on the input journal's RMS: {d_law:.3%}")
     assert d_law < 0.05
 
 

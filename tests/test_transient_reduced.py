@@ -1,8 +1,8 @@
 """Full coupled model on the coarse default reduced case (``reduced_case.default_case``): the Exudyn
 transient (inertial frame, the case condensed exactly inside each generalized-α step) against the
 exact periodic steady state (:func:`mbs.solvers.periodic.run_periodic`: harmonic balance keeping
-ΔK·ΔX and the exact 2fH carrier-journal coupling — the right reference; the paper's Fourier method
-drops ΔK·ΔX and is ~40 % off on the carrier journals, see ``test_transient_full.py``).
+ΔK·ΔX and the exact carrier-journal law — the right reference; the paper's Fourier method drops
+ΔK·ΔX and is ~50 % off on the carrier journals, see ``test_transient_full.py``).
 
 Windows, and why they are the shortest honest ones:
 
@@ -18,26 +18,24 @@ Windows, and why they are the shortest honest ones:
 * record 80 differential mesh periods (41 ms, 22 encased mesh periods: whole periods of both stages
   for the LSC), both solutions compared on the same samples.
 
-Measured 2026-12-12 (2-core machine): exact solver ~130 s (46 fixed-point iterations to a relative
-change of 9.7e-7, 4868 lines), transient ~5 s (9547 steps).  Relative differences of the transient to
-the exact solution:
+Measured 2026-12-17 (2-core machine) on the model with the carrier tilting on its journals and the
+supports referenced to the case: exact solver 65 fixed-point + GMRES iterations to a relative change of
+9.4e-7 (5632 lines, time-domain residual 1.3e-4), transient ~5.5 s (9547 steps).  Relative differences
+of the transient to the exact solution:
 
 =======================  =============
 bearing RMS |F|          rel. diff
 =======================  =============
-planet_diff_1..3         ≤ +2.7e-5
-planet_enc_1..5          ≤ 2.7e-5
-input (carrier journal)  +1.1e-3
-output (carrier journal) +2.0e-5
-LSC differential         −5.9e-4
-LSC encased              +8.2e-6
+planet_diff_1..3         ≤ +1.8e-5
+planet_enc_1..5          ≤ +3.0e-6
+input (carrier journal)  +5.5e-5
+output (carrier journal) +3.5e-4
+LSC differential         −4.3e-5
+LSC encased              −1.4e-5
 =======================  =============
 
-(an earlier state, 81 iterations to 2.8e-7, gave −1.1e-4 / −4.8e-4 on the carrier journals; the
-exact answer on the carrier journals moves by ~0.5 % between stopping points -- GMRES on the frozen
-line set to a residual of 2.9e-7 gives −4.3e-3 / −2.2e-3 -- so at this tolerance the exact solver, not
-the transient, sets the carrier-journal figure; the time-domain residual in ``meta`` is the honest
-indicator)
+(on the earlier model, without the tilt, the carrier journals differed by up to 1.1e-3: the exact answer
+there moved by ~0.5 % between stopping points of the exact solver)
 so within the issue's 1 % by orders of magnitude (the remaining differences are the step: 96 steps
 per mesh period, see the table in :mod:`mbs.solvers.transient`).
 """

@@ -60,7 +60,7 @@ cfg = loads(RIGID_TOML)
 system = api.build_system(cfg)
 api.check_stability(system)
 tr = transient_results(run_transient(system, TransientOptions(n_periods=N_PERIODS, initial="fourier",
-                                                              settle=SETTLE_S, carrier_bearings="exact")))
+                                                              settle=SETTLE_S)))
 t = tr.t
 fo = Results.from_response(run_fourier(system, t=t))
 ex = Results.from_response(run_periodic(system, t=t))

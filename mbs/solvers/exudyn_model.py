@@ -3,7 +3,10 @@
 Items (names, not handles, in everything public):
 
 * every member with torsion and translation: ``NodeRigidBody2D`` + ``ObjectRigidBody2D``
-  (mass, polar inertia; X, Y global with the plane's H = global Z first, φ absolute);
+  (mass, polar inertia; X, Y global with the plane's H = global Z first, φ absolute); a member
+  that tilts (the carrier, held at two journals): ``NodeRigidBodyRxyz`` + ``ObjectRigidBody``
+  (Exudyn frame x = H, y = V, z = −X axial; ψ0, ψ1 fixed-frame tilts, ψ2 the spin), so its
+  gyroscopic moments come from Exudyn's 3D rigid-body dynamics, not from the linear model's G;
 * torsion-only members (floating couplings g1, f1, g2, f2): ``NodeGenericODE2`` (φ),
   their inertia in the coupling object's mass matrix;
 * the case superelement (if any): ``NodeGenericODE2`` over its named DOFs; with
@@ -456,9 +459,9 @@ def build_exudyn(model: InertialModel, qe0: np.ndarray, ve0: np.ndarray, user_fu
     iterations); ``"user"`` its own ``forceUserFunction`` + Jacobian, called every Newton iteration
     (the earlier path, kept as the reference)."""
     import exudyn as exu
-    from exudyn.itemInterface import (NodeGenericODE2, NodeRigidBody2D, ObjectGenericODE2, ObjectRigidBody2D,
-                                      SensorNode, VNodeRigidBody2D, VObjectGenericODE2,
-                                      VObjectRigidBody2D)
+    from exudyn.itemInterface import (NodeGenericODE2, NodeRigidBody2D, NodeRigidBodyRxyz, ObjectGenericODE2,
+                                      ObjectRigidBody, ObjectRigidBody2D, SensorNode, VNodeRigidBody2D,
+                                      VNodeRigidBodyRxyz, VObjectGenericODE2, VObjectRigidBody, VObjectRigidBody2D)
     if not user_functions and (np.any(model.KR) or np.any(model.CR) or np.any(model.FR) or model.kappa.any()
                                or model.err_a.any() or np.any(model.k_const != model.k_mean)
                                or np.any(model.c_const != model.c_mesh) or model.contact_loss):
@@ -499,6 +502,18 @@ def build_exudyn(model: InertialModel, qe0: np.ndarray, ve0: np.ndarray, user_fu
             body = model.system.train.body(name)
             mbs.AddObject(ObjectRigidBody2D(name=f"body_{name}", nodeNumber=n, mass=body.mass,
                                             inertia=body.inertia, visualization=VObjectRigidBody2D(show=False)))
+            Mc[np.ix_(idx, idx)] = 0.0
+        elif kind == "rigid3d":
+            # Tait-Bryan x-y-z with the spin last: ψ0, ψ1 are fixed-frame tilts about H, V (small), ψ2 the spin;
+            # Exudyn's rigid-body dynamics then supply the gyroscopic moments the linear model writes as G, Kω
+            n = mbs.AddNode(NodeRigidBodyRxyz(name=f"node_{name}", referenceCoordinates=list(ref[idx]),
+                                              initialCoordinates=list(qe0[idx]), initialVelocities=list(ve0[idx]),
+                                              visualization=VNodeRigidBodyRxyz(show=False)))
+            body = model.system.train.body(name)
+            Id = body.inertia_transverse
+            mbs.AddObject(ObjectRigidBody(name=f"body_{name}", nodeNumber=n, mass=body.mass,
+                                          inertia=[Id, Id, body.inertia, 0.0, 0.0, 0.0],
+                                          visualization=VObjectRigidBody(show=False)))
             Mc[np.ix_(idx, idx)] = 0.0
         else:
             n = mbs.AddNode(NodeGenericODE2(name=f"node_{name}", referenceCoordinates=list(ref[idx]),

@@ -36,7 +36,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..system import LinearSystem, rot
+from ..coupling import rot
+from ..system import LinearSystem
 from .inertial_layout import CoordLayout, Element, elements, layout, nominal_speeds  # noqa: F401
 
 
@@ -449,11 +450,11 @@ def _const_in_inertial(el: Element, model_A, frames: np.ndarray, omega: float) -
 
 
 def build_inertial_model(system: LinearSystem, contact_loss: bool = False, speed_ratio=None,
-                         carrier_bearings: str = "exact", all_in_user: bool = False) -> InertialModel:
-    """``carrier_bearings = "paper"`` applies fixed-frame bearings to carrier-frame coordinates as the
-    linear system does (paper Eq. 5): only to locate the cause of a difference to the Fourier solver.
+                         carrier_bearings: str | None = None, all_in_user: bool = False) -> InertialModel:
+    """``carrier_bearings`` (None: the system's own law) ``"paper"`` applies fixed-frame elements to
+    carrier-frame coordinates as Eq. 5 does, ``"exact"`` with the exact law.
     ``all_in_user`` routes every element through the Python force (tests: C++ and Python paths agree)."""
-    if carrier_bearings not in ("exact", "paper"):
+    if carrier_bearings not in (None, "exact", "paper"):
         raise ValueError(f"carrier_bearings: {carrier_bearings!r}; choose exact or paper")
     tr = system.train
     if tr is None:
@@ -477,6 +478,9 @@ def build_inertial_model(system: LinearSystem, contact_loss: bool = False, speed
         idx = g[2]
         if b.translation:
             Me[idx[0], idx[0]] = Me[idx[1], idx[1]] = b.mass
+        if b.tilt:     # rigid3d: axial, tilt about H, tilt about V
+            Me[idx[2], idx[2]] = b.mass
+            Me[idx[3], idx[3]] = Me[idx[4], idx[4]] = b.inertia_transverse
         if b.torsion:
             Me[idx[-1], idx[-1]] = b.inertia
     Ke, Ce, Fe = np.zeros((ne, ne)), np.zeros((ne, ne)), np.zeros(ne)
@@ -505,9 +509,7 @@ def build_inertial_model(system: LinearSystem, contact_loss: bool = False, speed
     k_const = np.zeros(len(mesh_names))
     c_const = np.zeros(len(mesh_names))
     split = {"constant": [], "rotating": []}
-    for el in elements(system):
-        if carrier_bearings == "paper" and el.frame == "fixed" and el.U.shape[0] == 2 and np.any(el.U[:, frames == 1]):
-            el = Element(el.name, el.U, el.K, el.C, el.offset, "carrier")   # Eq. 5: K acts in the carrier frame
+    for el in elements(system, carrier_bearings):
         ok, Kin, Cin, Fin = _const_in_inertial(el, A_of, frames, W_)
         mismatched = el.U.shape[0] == 2 and el.frame == "fixed" and np.any(el.U[:, frames == 1])
         if ok and not (all_in_user and not mismatched):

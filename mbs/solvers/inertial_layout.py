@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..system import LinearSystem, rot
+from ..system import LinearSystem
 
 
 def nominal_speeds(train) -> dict[str, float]:
@@ -70,18 +70,32 @@ def layout(system: LinearSystem) -> CoordLayout:
     phi_idx, phi_lin, phi_r, phi_w = [], [], [], []
     pair_idx, pair_lin, pair_axis, pair_rot, pair_c = [], [], [], [], []
     k = 0
+    def pair(k, names, axis, rotating, centre):
+        pair_idx.append([k, k + 1])
+        pair_lin.append([system.index(f"{b.name}.{d}") for d in names])
+        pair_axis.append(axis)
+        pair_rot.append(1.0 if rotating else 0.0)
+        pair_c.append(np.asarray(centre, float))
+        return pair_lin[-1]
+
     for b in tr.bodies:
+        if b.tilt and not (b.translation and b.torsion):
+            raise ValueError(f"transient: body {b.name!r} tilts but lacks translation or torsion")
         idx, lin = [], []
         if b.translation:
-            pair_idx.append([k, k + 1])
-            pair_lin.append([system.index(f"{b.name}.H"), system.index(f"{b.name}.V")])
-            pair_axis.append(b.axis_angle)
-            pair_rot.append(1.0 if b.frame == "carrier" else 0.0)
-            pair_c.append(np.asarray(b.center, float))
+            lin += pair(k, ("H", "V"), b.axis_angle, b.frame == "carrier", b.center)
             idx += [k, k + 1]
-            lin += pair_lin[-1]
             ref += list(np.asarray(b.center, float))
             k += 2
+        if b.tilt:
+            # a 3D rigid body (Exudyn Rxyz: position X, Y, axial; fixed-frame tilts ψ0, ψ1 about H, V; spin ψ2 last):
+            # the axial coordinate has no linear DOF, the tilts turn with the carrier frame like translations
+            idx.append(k)
+            ref.append(0.0)
+            lin += pair(k + 1, ("rH", "rV"), b.axis_angle, b.frame == "carrier", np.zeros(2))
+            idx += [k + 1, k + 2]
+            ref += [0.0, 0.0]
+            k += 3
         if b.torsion:
             phi_idx.append(k)
             phi_lin.append(system.index(f"{b.name}.x"))
@@ -91,7 +105,7 @@ def layout(system: LinearSystem) -> CoordLayout:
             lin.append(phi_lin[-1])
             ref.append(0.0)
             k += 1
-        kind = "rigid2d" if (b.translation and b.torsion) else "generic"
+        kind = "rigid3d" if b.tilt else "rigid2d" if (b.translation and b.torsion) else "generic"
         groups.append((b.name, kind, idx, lin))
     case_idx, case_lin = [], []
     if tr.case is not None:
@@ -117,15 +131,18 @@ class Element:
     frame: str            # frame of the element's rows ("carrier"/"fixed")
 
 
-def elements(system: LinearSystem) -> list[Element]:
-    """Every constant-coefficient element of the linear system, from its own coupling data."""
+def elements(system: LinearSystem, law: str | None = None) -> list[Element]:
+    """Every constant-coefficient element of the linear system, from its own coupling data (a bearing or
+    support's rows are journal minus housing; with the paper's law a crossing element acts in the carrier
+    frame, Eq. 5)."""
     tr, n = system.train, system.n
     out = []
     for m in system.meshes:
         frame = tr.body(next(mm for mm in tr.meshes if mm.name == m.name).a).frame
         out.append(Element(m.name, m.w[None, :], np.array([[m.k_mean]]), np.array([[m.c]]), np.zeros(1), frame))
-    for b in system.bearings:
-        out.append(Element(b.name, b.U, b.K, b.C, b.offset, b.frame))
+    for c in system.couplings:
+        frame = "carrier" if (c.crosses_frames and (law or c.law) == "paper") else c.frame
+        out.append(Element(c.name, c.U, c.K, c.C, c.offset, frame))
     idx = {nm: i for i, nm in enumerate(system.dof_names)}
     for s in tr.torsion_springs:
         w = np.zeros(n)
@@ -133,9 +150,4 @@ def elements(system: LinearSystem) -> list[Element]:
         if s.b:
             w[idx[f"{s.b}.x"]] -= 1.0 / tr.body(s.b).r_ref
         out.append(Element(s.name, w[None, :], np.array([[s.k]]), np.array([[s.c]]), np.zeros(1), "fixed"))
-    for s in tr.supports:
-        b = tr.body(s.body)
-        U = np.zeros((2, n))
-        U[:, [idx[f"{b.name}.H"], idx[f"{b.name}.V"]]] = rot(b.axis_angle)
-        out.append(Element(s.name, U, s.k * np.eye(2), s.c * np.eye(2), np.zeros(2), b.frame))
     return out

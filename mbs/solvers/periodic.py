@@ -3,8 +3,8 @@
 What the paper's Eq. 27 drops, kept here:
 
 * the parametric term ΔK_m(t)·ΔX(t) of every mesh (ΔK_m(t) = Σ_j Δk_j(t) w_j w_jᵀ);
-* the exact coupling of the carrier's fixed-frame journal bearings to carrier-frame coordinates,
-  ``K(φ), C(φ)`` of :meth:`mbs.system.BearingCoupling.exact_matrices` (harmonics 0, fH, 2fH).
+* the periodic part of the bearing law of fixed-frame elements on carrier-frame bodies (the carrier
+  journals: :class:`mbs.coupling.Coupling`, harmonics fH, 2fH), as the system carries it.
 
 Method: multi-frequency harmonic balance on line spectra.  Write
 ``K(t) = K̄ + ΔK(t)``, ``D(t) = D̄ + ΔD(t)`` with K̄, D̄ the exact time averages; then
@@ -25,9 +25,6 @@ from ..lines import Lines
 from ..response import Response
 from ..system import LinearSystem
 from .line_solver import LineSolver
-
-N_PHI = 8  # samples of the carrier angle: exact for the harmonics 0..2 of the bearing matrices
-
 
 class NotConverged(RuntimeError):
     pass
@@ -64,39 +61,13 @@ class PeriodicModel:
 
     @classmethod
     def of(cls, system: LinearSystem, meshes: bool = True, bearings: bool = True) -> "PeriodicModel":
+        """The system's mean matrices and the harmonics of its periodic bearing law (``bearings=False``:
+        the law at its time average)."""
+        harm = list(system.frame_harmonics) if bearings else []
         n = system.n
-        Kbar = system.K.copy()
-        Dbar = system.D.copy()
-        W = system.Omega
-        fH = abs(W) / (2 * math.pi)
-        harmonics = np.zeros((3, n, n), complex), np.zeros((3, n, n), complex)
-        for b in system.bearings:
-            if not b.rotating_journal_in_fixed_housing or not bearings:
-                continue
-            Kp, Cp = b.U.T @ b.K @ b.U, b.U.T @ b.C @ b.U     # what the paper's LTI model contains
-            Kbar -= Kp
-            Dbar -= Cp
-            phis = 2 * math.pi * np.arange(N_PHI) / N_PHI
-            Ks = np.array([b.exact_matrices(p, W)[0] for p in phis])
-            Cs = np.array([b.exact_matrices(p, W)[1] for p in phis])
-            # Fourier coefficients in φ: M(φ) = Re Σ_h A_h e^{ihφ}; φ = Ωt so line h sits at h·|Ω|
-            sgn = 1.0 if W >= 0 else -1.0
-            for h in range(3):
-                e = np.exp(-1j * h * phis)[:, None, None]
-                scale = (1.0 if h == 0 else 2.0) / N_PHI
-                A_K = scale * (Ks * e).sum(axis=0)
-                A_C = scale * (Cs * e).sum(axis=0)
-                if sgn < 0:
-                    A_K, A_C = np.conj(A_K), np.conj(A_C)
-                if h == 0:
-                    Kbar += A_K.real
-                    Dbar += A_C.real
-                else:
-                    harmonics[0][h] += A_K
-                    harmonics[1][h] += A_C
-        keep = [h for h in (1, 2) if np.abs(harmonics[0][h]).max() + np.abs(harmonics[1][h]).max() > 0]
-        return cls(system, Kbar, Dbar, np.array([h * fH for h in keep]), harmonics[0][keep], harmonics[1][keep],
-                   meshes)
+        return cls(system, system.K.copy(), system.D.copy(), np.array([h.frequency for h in harm]),
+                   np.array([h.K for h in harm]).reshape(len(harm), n, n),
+                   np.array([h.C for h in harm]).reshape(len(harm), n, n), meshes)
 
     # -- operators on line spectra ---------------------------------------------------------
     def periodic_force(self, X: Lines) -> Lines:
@@ -156,7 +127,7 @@ class PeriodicModel:
     def solve_lines(self, F: Lines, interior: bool = True) -> Lines:
         """H̄(ω)⁻¹F line by line; ``interior=False`` skips the condensed case interior, which no
         periodic term reads (only the final solution needs it)."""
-        X = self.line_solver().solve(F.freqs, F.amps, interior=interior)
+        X = self.line_solver().solve(F.freqs, F.amps, interior=interior, cache=True)
         X[F.freqs == 0] = X[F.freqs == 0].real
         return Lines(F.freqs.copy(), X)
 
@@ -284,25 +255,23 @@ def _gmres_on_lines(pm: PeriodicModel, F: Lines, support: np.ndarray, X0: Lines,
     n = pm.system.n
     keys = np.asarray(support, float)
     L = len(keys)
-    dofs = pm.line_solver().retained
-    nb = len(dofs)
+    ls = pm.line_solver()
+    nb = ls.n_retained
 
-    def restrict(lines: Lines, cols=None) -> np.ndarray:
-        out = np.zeros((L, n if cols is None else len(cols)), complex)
+    def restrict(lines: Lines) -> np.ndarray:
+        out = np.zeros((L, n), complex)
         if len(lines.freqs):
             k = np.round(lines.freqs, 9)
             pos = np.searchsorted(keys, k)
             ok = (pos < L) & (keys[np.minimum(pos, L - 1)] == k)
-            out[pos[ok]] = lines.amps[ok] if cols is None else lines.amps[ok][:, cols]
+            out[pos[ok]] = lines.amps[ok]
         return out
 
     def as_lines(v: np.ndarray) -> Lines:
-        A = np.zeros((L, n), complex)
-        A[:, dofs] = v.reshape(L, nb)
-        return Lines(keys, A)
+        return Lines(keys, ls.from_retained(v.reshape(L, nb)))
 
     def solve_on_support(force: Lines) -> np.ndarray:
-        return pm.solve_lines(Lines(keys, restrict(force)), interior=False).amps[:, dofs]
+        return ls.to_retained(pm.solve_lines(Lines(keys, restrict(force)), interior=False).amps)
 
     count = [0]
     N = L * nb
@@ -316,7 +285,7 @@ def _gmres_on_lines(pm: PeriodicModel, F: Lines, support: np.ndarray, X0: Lines,
 
     r = solve_on_support(F).ravel()
     rhs = np.concatenate([r.real, r.imag])
-    c0 = restrict(X0, dofs).ravel()
+    c0 = ls.to_retained(restrict(X0)).ravel()
     op = spla.LinearOperator((2 * N, 2 * N), matvec=matvec, dtype=float)
     x, _info = spla.gmres(op, rhs, x0=np.concatenate([c0.real, c0.imag]), rtol=0.3 * tol, atol=0.0, restart=60,
                           maxiter=max(1, max_products // 60 + 1))
@@ -381,7 +350,8 @@ def run_periodic(system: LinearSystem, t: np.ndarray | None = None, n_periods: i
     return Response(system, t, None, None, dc, "exact",
                     meta={"n_lines": int(len(sol.X.freqs)), "iterations": sol.iterations,
                           "relative_change": sol.change, "time_domain_residual": sol.residual,
-                          "carrier_bearing_coupling": "exact"}, lines=sol.X)
+                          "bearing_law": system.train.frame_coupling if system.train is not None else "exact"},
+                    lines=sol.X)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -411,9 +381,7 @@ def floquet_multipliers(system: LinearSystem, family: str, n_steps: int = 64) ->
         for j in range(len(pm.dk)):
             if j not in keep:
                 pm._dk_a[j] = 0
-        T = 1.0 / system.meshes[keep[0]].f_mesh
-        # the other families at their mean: carrier bearings enter through their average only
-        pm.Kbar, pm.Dbar = PeriodicModel.of(system).Kbar, PeriodicModel.of(system).Dbar
+        T = 1.0 / system.meshes[keep[0]].f_mesh     # the other families at their mean (the system's K, D)
     else:
         raise ValueError(f"family: {family!r} is not one of differential_mesh, encased_mesh, carrier_bearings")
     h = T / n_steps

@@ -75,6 +75,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..lines import Lines
 from ..response import Response
 from ..system import LinearSystem
 from .inertial import InertialModel, build_inertial_model
@@ -102,7 +103,7 @@ class TransientOptions:
     runup_time: float = 0.0              # > 0: nominal speed ramps from runup_start to 1 over this time
     runup_start: float = 0.0
     record_runup: bool = False           # True: the ramp is part of the recorded window (no settling)
-    carrier_bearings: str = "exact"      # "paper": Eq. 5's LTI form (diagnostics only)
+    carrier_bearings: str | None = None  # None: the system's bearing law; "paper" / "exact" to override (diagnostics)
     all_in_user: bool = False            # every element through the Python force (diagnostics only)
     coupling: str = "prestep"            # "prestep": the time-varying part as a linear element set once per step (the
                                          # Newton iterations then run in C++; ~25 % faster on the rigid case);
@@ -144,57 +145,11 @@ def _f_ref(system: LinearSystem) -> float:
     return f
 
 
-def exact_bearing_forces(model: InertialModel, resp: Response) -> dict[str, np.ndarray]:
-    """Global (Z, Y) force histories [N] of fixed-frame bearings whose journal or housing is a
-    carrier-frame body, with the carrier-frame displacement rotated into the fixed frame
-    (the exact law; :func:`mbs.results.bearing_forces` applies the paper's Eq. 5 form)."""
-    sysm = resp.system
-    frames = np.zeros(sysm.n, bool)
-    for b in sysm.train.bodies:
-        if b.frame == "carrier":
-            for d in b.dofs:
-                frames[sysm.index(f"{b.name}.{d}")] = True
-    out = {}
-    th = model.omega * np.array([model.kin(t)[0] for t in resp.t])
-    thd = model.omega * np.array([model.kin(t)[1] for t in resp.t])
-    c, s = np.cos(th), np.sin(th)
-    for b in sysm.bearings:
-        if b.frame != "fixed" or not b.report or not np.any(b.U[:, frames]):
-            continue
-        Ur, Uf = b.U * frames, b.U * ~frames
-        ur, vr = Ur @ resp.q, Ur @ resp.qd
-        u = np.vstack([c * ur[0] - s * ur[1], s * ur[0] + c * ur[1]]) + Uf @ resp.q - b.offset[:, None]
-        # d/dt of R(θ)·u_r = R(θ)·(u̇_r + θ̇ J u_r)
-        vr2 = vr + thd * np.vstack([-ur[1], ur[0]])
-        v = np.vstack([c * vr2[0] - s * vr2[1], s * vr2[0] + c * vr2[1]]) + Uf @ resp.qd
-        out[b.name] = b.K @ u + b.C @ v
-    return out
-
-
 def transient_results(resp: Response, config: dict | None = None):
-    """:class:`mbs.results.Results` of a transient run: the one results path, with the carrier
-    journals' forces by the exact fixed-frame law and (for a run-up) the mesh forces and LSC
-    from the model's own kinematic time."""
-    from ..results import Results, load_sharing
-    res = Results.from_response(resp, config)
-    model = getattr(resp, "inertial_model", None)
-    if model is None:
-        return res
-    if resp.meta.get("carrier_bearings", "exact") == "exact" and model.speed_ratio is not None:
-        # a run-up: the carrier angle is the kinematic one, not Ω·t as mbs.results assumes
-        res.bearing.update(exact_bearing_forces(model, resp))
-    if model.speed_ratio is not None:
-        P = np.array([model.mesh_force(t, resp.q[:, k], resp.qd[:, k]) for k, t in enumerate(resp.t)]).T
-        for j, m in enumerate(resp.system.meshes):
-            res.mesh[m.name] = P[j]
-        sysm = resp.system
-        for (st, kind) in list(res.lsc_periods):
-            ms = sorted([m for m in sysm.meshes if m.stage == st and m.kind == kind], key=lambda m: m.planet)
-            Pk = np.vstack([res.mesh[m.name] for m in ms])
-            # mesh periods in kinematic time: resample the period index on s(t)
-            s_t = np.array([model.kin(t)[0] for t in resp.t])
-            res.lsc_periods[(st, kind)] = load_sharing(Pk, s_t, ms[0].f_mesh)
-    return res
+    """:class:`mbs.results.Results` of a transient run: the one results path (the response carries the
+    kinematic time and the carrier angle of a run-up, so nothing is patched afterwards)."""
+    from ..results import Results
+    return Results.from_response(resp, config)
 
 
 def _initial_state(system: LinearSystem, model: InertialModel, opts: TransientOptions):
@@ -203,8 +158,8 @@ def _initial_state(system: LinearSystem, model: InertialModel, opts: TransientOp
     if opts.initial == "static":
         q, qd = q0.copy(), np.zeros_like(q0)
     elif opts.initial == "fourier" and opts.initial_lines is None:
-        X = frequency_response(system, excitation_lines(system, q0))
-        q = q0 + X.evaluate(np.array([0.0]))[:, 0]
+        X = frequency_response(system, excitation_lines(system, q0))      # DC included
+        q = X.evaluate(np.array([0.0]))[:, 0]
         qd = X.derivative().evaluate(np.array([0.0]))[:, 0]
     elif opts.initial in ("fourier", "exact"):
         if opts.initial_lines is not None:
@@ -225,6 +180,7 @@ def _initial_state(system: LinearSystem, model: InertialModel, opts: TransientOp
 def _lowest_line(system: LinearSystem, q0: np.ndarray) -> float:
     from .fourier import excitation_lines
     ln = excitation_lines(system, q0)
+    ln = Lines(ln.freqs[ln.freqs > 0], ln.amps[ln.freqs > 0])
     if not len(ln.freqs):
         return _f_ref(system)
     amp = np.abs(ln.amps).max(axis=1)
@@ -237,14 +193,14 @@ def _chunk_metric(model: InertialModel, system: LinearSystem, t, qe, qd, q0) -> 
     scaled by that bearing's RMS resultant / that mesh's RMS.  Means over a chunk of one period of
     the lowest line barely move with the other, incommensurate lines of a quasi-periodic response
     (RMS and maxima do), but they carry the decay of the start transient."""
+    from ..results import coupling_forces
     q, v = model.to_linear(t, qe, qd)
-    resp = Response(system, t, q, v, q0, "transient")
+    s, sd = model.kin_array(t)
+    resp = Response(system, t, q, v, q0, "transient", s=s, sdot=sd)
     vals, scales = [], []
-    exact = exact_bearing_forces(model, resp)
+    forces = coupling_forces(resp, system.bearings)
     for b in system.bearings:
-        F = exact.get(b.name)
-        if F is None:
-            F = b.K @ (b.U @ q - b.offset[:, None]) + b.C @ (b.U @ v)
+        F = forces[b.name]
         rms = np.sqrt(np.mean(F[0] ** 2 + F[1] ** 2))
         vals += list(F.mean(axis=1))
         scales += [rms, rms]
@@ -353,6 +309,7 @@ def run_transient(system: LinearSystem, opts: TransientOptions | None = None, pr
 def _response(system, model, opts, q0, t, Q, V, state, wall0, settled, history, coupling) -> Response:
     wall = time.perf_counter() - wall0
     q, qd = model.to_linear(t, Q, V)
+    s, sd = model.kin_array(t)
     meta = {"integrator": opts.integrator, "coupling": coupling, "rho_inf": opts.rho_inf,
             "step_s": float(t[1] - t[0]) / opts.steps_per_sample if len(t) > 1 else 0.0,
             "sample_s": float(t[1] - t[0]) if len(t) > 1 else 0.0,
@@ -360,14 +317,15 @@ def _response(system, model, opts, q0, t, Q, V, state, wall0, settled, history, 
             "user_calls_per_step": model.n_calls / max(state["steps"], 1),
             "t_record_start_s": float(t[0]), "settled": settled, "settle_history": history,
             "initial": opts.initial, "contact_loss": opts.contact_loss,
-            "runup_time_s": opts.runup_time, "threads": 1, "carrier_bearings": opts.carrier_bearings,
-            "carrier_bearing_coupling": opts.carrier_bearings,
+            "runup_time_s": opts.runup_time, "threads": 1,
+            "bearing_law": opts.carrier_bearings or system.train.frame_coupling,
             "case_coupling": state["case_coupling"], "condensed_case_dofs": state["condensed_case_dofs"],
             "constant_elements": model.split.get("constant", []),
             "carrier_frame_elements": model.split.get("rotating", []),
             "frame": "inertial (Exudyn), converted to the linear model's frames"}
-    resp = Response(system, t, q, qd, q0, "transient", meta=meta, contact_loss=opts.contact_loss)
-    resp.inertial_model = model     # for transient_results (exact carrier-journal law, run-up kinematics)
+    resp = Response(system, t, q, qd, q0, "transient", meta=meta, contact_loss=opts.contact_loss,
+                    s=s if model.speed_ratio is not None else None, sdot=sd if model.speed_ratio is not None else None)
+    resp.inertial_model = model
     return resp
 
 

@@ -51,15 +51,18 @@ def main():
     t_end = 7.0 / decay + window
     if a.ivp_max_s:
         t_end = min(t_end, a.ivp_max_s)
+    from mbs.solvers.periodic import PeriodicModel
     n = system.n
     Minv = np.linalg.inv(system.M)
     q0 = static_solution(system)
-    L = excitation_lines(system, q0)
-    w, A, F0 = 2 * math.pi * L.freqs, L.amps, system.K @ q0
+    L = excitation_lines(system, q0)                 # DC included
+    w, A = 2 * math.pi * L.freqs, L.amps
+    pm = PeriodicModel.of(system, meshes=False)      # the same equations: mean mesh stiffness, the bearing law exact
     J = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ system.K, -Minv @ system.D]])
 
     def rhs(t, y):
-        return J @ y + np.concatenate([np.zeros(n), Minv @ (F0 + (A.T @ np.exp(1j * w * t)).real)])
+        K, D = pm.stiffness_at(t) if system.frame_harmonics else (system.K, system.D)
+        return np.concatenate([y[n:], Minv @ ((A.T @ np.exp(1j * w * t)).real - K @ y[:n] - D @ y[n:])])
 
     t0 = time.perf_counter()
     sol = solve_ivp(rhs, (0.0, t_end), np.concatenate([q0, np.zeros(n)]), method="Radau", jac=J, rtol=1e-6, atol=1e-12)
