@@ -147,7 +147,8 @@ def info(config: Optional[Path] = CONFIG,
                    f"output {kin.torque_out:.1f}")
         if derived:
             from . import api
-            tr = api.build_system(cfg).train   # bearing coefficients at the converged static loads
+            system = api.build_system(cfg)     # bearing coefficients at the converged static loads
+            tr = system.train
             typer.echo("derived parameters (override in [overrides] by name):")
             for key, val, unit, rule in tr.derivations:
                 typer.echo(f"  {key:34s} {val:14.6g} {unit:9s} {rule}")
@@ -157,6 +158,52 @@ def info(config: Optional[Path] = CONFIG,
                 extra = (f"D={i['D_m']*1e3:.1f} mm L={i['L_m']*1e3:.1f} mm c={i['c_m']*1e6:.1f} µm ε={i['eccentricity']:.3f}"
                          if "D_m" in i else i.get("source", ""))
                 typer.echo(f"  {b.name:14s} kxx={b.K[0,0]:.3g} kxy={b.K[0,1]:.3g} kyx={b.K[1,0]:.3g} kyy={b.K[1,1]:.3g} N/m  {extra}")
+            typer.echo(_coupling_text(system, cfg))
+
+
+@app.command()
+def check(config: Optional[Path] = CONFIG, out: Path = OUT):
+    """Self-checks of the assembled model -> check.json: rigid-body invariance of the train's elements, statics,
+    mass matrix.  Exit 1 when a check fails (the paper's forms, e.g. [coupling] support_reference = "ground",
+    are named by the checks they fail)."""
+    from . import api
+    from .checks import run_checks, write_checks
+    with _guard():
+        cfg = _load(config)
+        system = api.build_system(cfg)
+        checks = run_checks(system)
+        with _staged_output(out) as tmp:
+            write_checks(checks, tmp / "check.json")
+    typer.echo(f"{'check':34s} {'residual':>10s} {'tolerance':>10s}  result")
+    for c in checks:
+        typer.echo(f"{c.name:34s} {c.residual:10.2e} {c.tolerance:10.1e}  {'pass' if c.passed else 'FAIL'}"
+                   + (f"   {c.detail}" if c.detail and not c.passed else ""))
+    failed = [c.name for c in checks if not c.passed]
+    typer.echo(f"wrote {out}/check.json: {len(checks) - len(failed)} of {len(checks)} checks pass"
+               + (f"; failing: {', '.join(failed)}" if failed else ""))
+    if failed:
+        raise typer.Exit(1)
+
+
+def _coupling_text(system, cfg) -> str:
+    """How every two-point element of the train is attached (its law, reference and station)."""
+    c = cfg.coupling
+    lines = ["coupling to the case ([coupling]; physical forms by default, the paper's as options):",
+             f"  carrier_tilt = {str(c.carrier_tilt).lower()}   carrier_bearing_coupling = {c.carrier_bearing_coupling!r}   "
+             f"support_reference = {c.support_reference!r}   encased_pins = {c.encased_pins!r}"]
+    for e in system.couplings:
+        law = ("exact fixed-frame law on carrier-frame coordinates (periodic, fH and 2fH)" if e.periodic else
+               "Eq. 5: constant across the frames" if e.crosses_frames else f"{e.frame}-frame, constant")
+        if e.reference == "case":
+            masters = e.info.get("masters") or ([e.housing.split(":", 1)[1]] if e.housing else [])
+            how = "mean rigid transport of" if len(masters) > 1 else "rigid transport of"
+            ref = f"case at X={e.housing_xyz[0]:.3f} m" + (f" ({how} {', '.join(masters)})" if masters else " (rigid case)")
+        elif e.reference == "ground":
+            ref = "ground (foundation)"
+        else:
+            ref = f"body {e.housing}"
+        lines.append(f"  {e.name:14s} {e.kind:8s} {ref}; {law}")
+    return "\n".join(lines)
 
 
 def _speed_list(text: str) -> list[float]:
