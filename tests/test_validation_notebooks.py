@@ -148,12 +148,21 @@ def _complete(table):
 def test_paper_fig05_06(figures_dir):
     r = run_notebook("paper_fig05_06_bearing_forces", figures_dir)
     _complete(r["table"])
-    out = r["baseline"]["output"]
-    # orders of magnitude of the paper's output-shaft force (Z ptp 4740 N, Y ptp 3879 N)
-    assert 1 / 3 < out["Z_ptp"] / 4740 < 3 and 1 / 3 < out["Y_ptp"] / 3879 < 3
+    inp, out = r["baseline"]["input"], r["baseline"]["output"]
+    # the tilting carrier shares its weight by the lever rule (the table's row): input : output = 5.63 on the
+    # default stations, and neither journal is pinched (|mean Z| < 10 % of |mean Y|)
+    share = next(row for row in r["table"] if row["quantity"].startswith("journal weight shares"))
+    lever = float(share["difference"].split("=")[-1])
+    assert inp["Y_mean"] / out["Y_mean"] == pytest.approx(lever, rel=0.05)
+    for j in (inp, out):
+        assert abs(j["Z_mean"]) < 0.1 * abs(j["Y_mean"])
     sens = {row["variant"]: row for row in r["sensitivity"]}
+    # ... while the paper's forms of the seam pinch the journals: kN horizontal means of opposite sign
+    paper = next(v for k, v in sens.items() if k.startswith("paper forms"))
+    assert paper["input Z mean [N]"] * paper["output Z mean [N]"] < 0
+    assert max(abs(paper["input Z mean [N]"]), abs(paper["output Z mean [N]"])) > 10 * abs(inp["Z_mean"])
     ex, fo = sens["exact (short window, rigid case)"], sens["Fourier (short window, rigid case)"]
-    # the notebook's explanation: the fH line / range of the output journal is the LTI frame coupling
+    # the notebook's explanation: dropping ΔK·ΔX (Eq. 27) inflates the carrier-journal forces
     assert ex["output RMS [N]"] < 0.9 * fo["output RMS [N]"]
     # the planet-bearing RMS is dominated by the static load: solver-independent within 1 %
     assert ex["enc-1 RMS [N]"] == pytest.approx(fo["enc-1 RMS [N]"], rel=0.01)
@@ -168,11 +177,15 @@ def test_paper_fig07_08(figures_dir):
     for kind in ("external", "internal"):
         lo, hi = ours[f"differential {kind}"]
         assert abs(lo - paper[f"differential {kind}"][0]) < 0.1 and abs(hi - paper[f"differential {kind}"][1]) < 0.1
-    # the encased mismatch is explained by the assumed pin error: it is the assumption that moves B_m most,
-    # and removing it takes B_m at least 0.1 towards the paper's
+    # the encased stage: with the supports against the case B_m is within 0.05 of the paper's (1.043); the
+    # paper's grounded supports (Eqs. 19/21) are what moves it most, up by > 0.05, all four paper forms by > 0.15
     sens = {row["variant"]: row for row in r["sensitivity"]}
-    assert min(sens, key=lambda v: sens[v]["encased B"]) == "pin error 0"
-    assert sens["baseline"]["encased B"] - sens["pin error 0"]["encased B"] > 0.1
+    assert abs(ours["encased B"] - 1.043) < 0.05
+    paper = next(k for k in sens if k.startswith("paper forms"))
+    same_case = [v for v in sens if "rigid case" not in v]
+    assert max(same_case, key=lambda v: sens[v]["encased B"]) == paper
+    assert sens["supports to ground (Eqs. 19/21)"]["encased B"] - sens["baseline"]["encased B"] > 0.05
+    assert sens[paper]["encased B"] - sens["baseline"]["encased B"] > 0.15
     # ... and the differential one partly by the LTI approximation
     ex, fo = sens["exact (short window, rigid case)"], sens["Fourier (short window, rigid case)"]
     assert ex["differential B"] < fo["differential B"] - 0.05

@@ -92,12 +92,12 @@ def dominant(r, name, d):
 
 def metrics(r):
     out = {}
-    for name in ("output", "planet_enc_1"):
+    for name in ("input", "output", "planet_enc_1"):
         F = r.bearing[name]
         out[name] = {"Z_min": float(F[0].min()), "Z_max": float(F[0].max()),
                      "Y_min": float(F[1].min()), "Y_max": float(F[1].max()),
                      "Z_ptp": float(np.ptp(F[0])), "Y_ptp": float(np.ptp(F[1])),
-                     "rms": r.rms_resultant(name),
+                     "rms": r.rms_resultant(name), "Z_mean": float(F[0].mean()), "Y_mean": float(F[1].mean()),
                      "dominant_Z": dominant(r, name, "Z"), "dominant_Y": dominant(r, name, "Y")}
     for d in ("Z", "Y"):
         out[f"enc1_lines_{d}_N"] = {k: line_amplitude(r, "planet_enc_1", d, freqs[k])
@@ -107,28 +107,35 @@ def metrics(r):
 
 
 m0 = metrics(res)
-o, p1 = m0["output"], m0["planet_enc_1"]
+o, p1, i0 = m0["output"], m0["planet_enc_1"], m0["input"]
+st = {k: v for k, v, *_ in system.train.derivations if k.startswith("station.")}
+lever = (st["station.output_journal"] - st["station.carrier"]) / (st["station.carrier"] - st["station.input_journal"])
 rows = [
     {"quantity": "output Z range [N]", "paper": "−2300 … 2440", "ours": f"{o['Z_min']:.0f} … {o['Z_max']:.0f}",
-     "difference": f"ptp {o['Z_ptp']:.0f} vs 4740 ({o['Z_ptp'] / 4740 - 1:+.0%})",
-     "assumption": "carrier-journal D, L/D, clearance (Vogelpohl), VG68 at 60 °C; gravity on carrier-frame "
-                   "coordinates through the Eq. 5 LTI coupling; case " + CASE},
+     "difference": f"ptp {o['Z_ptp']:.0f} vs 4740 ({o['Z_ptp'] / 4740 - 1:+.0%}); input journal ptp {i0['Z_ptp']:.0f}",
+     "assumption": "the carrier tilts on its two journals: its loads (mass centre and planets at the differential "
+                   "plane, next to the input journal) split by the lever rule, the output journal takes the small "
+                   "share; Eq. 5's single (H, V) gives both journals the same force (row 'paper forms' below); "
+                   "journal D, L/D, clearance (Vogelpohl), VG68 at 60 °C; case " + CASE},
     {"quantity": "output Y range [N]", "paper": "−2109 … 1770", "ours": f"{o['Y_min']:.0f} … {o['Y_max']:.0f}",
      "difference": f"ptp {o['Y_ptp']:.0f} vs 3879 ({o['Y_ptp'] / 3879 - 1:+.0%})",
      "assumption": "as above; the static weight share (carrier + planets + s1) sets the Y mean"},
+    {"quantity": "journal weight shares input : output", "paper": "— (equal with Eq. 5)",
+     "ours": f"{i0['Y_mean']:.0f} N : {o['Y_mean']:.0f} N = {i0['Y_mean'] / o['Y_mean']:.2f}",
+     "difference": f"lever rule (x_out − x_c)/(x_c − x_in) = {lever:.2f}",
+     "assumption": "axial stations from the case geometry (gearbox info: station.*)"},
     {"quantity": "output: Z amplitude > Y", "paper": "yes", "ours": "yes" if o["Z_ptp"] > o["Y_ptp"] else "no",
      "difference": f"Z/Y ptp = {o['Z_ptp'] / o['Y_ptp']:.2f} (paper 1.22)",
      "assumption": "anisotropy of the carrier journals (load direction)"},
     {"quantity": "output spectrum dominant line", "paper": "f1 (both Z, Y)",
      "ours": f"Z {o['dominant_Z'][0]:.1f} Hz ({o['dominant_Z'][1]}), Y {o['dominant_Y'][0]:.1f} Hz ({o['dominant_Y'][1]})",
      "difference": "—" if o["dominant_Z"][1] == "f1" else "different line dominates",
-     "assumption": "gravity of the carrier-frame bodies enters the carrier journals at fH through the Eq. 5 LTI "
-                   "coupling; f1 is set by the mesh ripple (Eq. 8) and mesh damping ζ = 0.07"},
+     "assumption": "f1 is set by the mesh ripple (Eq. 8) and mesh damping ζ = 0.07; with the exact journal law the "
+                   "carrier-frame weight reaches the journals as the constant it is (no fH line)"},
     {"quantity": "output lines fH, fp, fr1, f1 (Z) [N]", "paper": "f1 largest; fH, fp, fr1 visible",
      "ours": ", ".join(f"{k} {v:.3g}" for k, v in m0["output_lines_Z_N"].items()),
      "difference": f"f1/fH = {m0['output_lines_Z_N']['f1'] / m0['output_lines_Z_N']['fH']:.2g}",
-     "assumption": "our fH line is gravity of carrier-frame bodies turning at fH through the LTI journal "
-                   "coupling (Eq. 5); the exact solver removes it (sensitivity table)"},
+     "assumption": "with Eq. 5 (row 'paper forms' below) the carrier-frame weight turns at fH in the journals"},
     {"quantity": "planet-enc-1: Z amplitude > Y", "paper": "yes", "ours": "yes" if p1["Z_ptp"] > p1["Y_ptp"] else "no",
      "difference": f"Z/Y ptp = {p1['Z_ptp'] / p1['Y_ptp']:.2f}",
      "assumption": "planet at ψ=0: tangential mesh load along Y in our frame; pin error 6.4 µm tangential"},
@@ -150,8 +157,9 @@ show_table(rows, ["quantity", "paper", "ours", "difference", "assumption"])
 #
 # One change at a time from the baseline above (same window): no planet pin error, short-bearing
 # (Ocvirk) instead of finite-length Reynolds journals, mesh damping ζ = 0.03 / 0.10 instead of 0.07,
-# and — on a shorter window — the exact periodic solver (ΔK·ΔX and the 2fH carrier-journal frame
-# coupling the paper's Eq. 5 drops) against the paper's Fourier solver on the same window.
+# the paper's forms of the train-case seam (one (H, V) for both carrier journals; and all four paper
+# forms together: that model is what this program computed before the seam was written physically),
+# and — on a shorter window — the exact periodic solver (ΔK·ΔX) against the paper's Fourier solver.
 
 # %%
 variants = {
@@ -160,6 +168,10 @@ variants = {
     "short-bearing theory": '[bearings]\ntheory = "short"\n',
     "mesh ζ = 0.03": "[mesh]\ndamping_ratio = 0.03\n",
     "mesh ζ = 0.10": "[mesh]\ndamping_ratio = 0.10\n",
+    "carrier_tilt = false (Eq. 5 single (H, V))": "[coupling]\ncarrier_tilt = false\n",
+    "paper forms (no tilt, Eq. 5, supports to ground, pins at bore masters)":
+        '[coupling]\ncarrier_tilt = false\ncarrier_bearing_coupling = "paper"\nsupport_reference = "ground"\n'
+        'encased_pins = "bore_master"\n',
 }
 sens = []
 for label, extra in variants.items():
@@ -167,7 +179,8 @@ for label, extra in variants.items():
     r = res if label == "baseline" else api.run(c)
     m = metrics(r)
     sens.append({"variant": label, "output RMS [N]": m["output"]["rms"], "output Z ptp [N]": m["output"]["Z_ptp"],
-                 "output Y ptp [N]": m["output"]["Y_ptp"], "enc-1 RMS [N]": m["planet_enc_1"]["rms"],
+                 "output Y ptp [N]": m["output"]["Y_ptp"], "output Z mean [N]": m["output"]["Z_mean"],
+                 "input Z mean [N]": m["input"]["Z_mean"], "enc-1 RMS [N]": m["planet_enc_1"]["rms"],
                  "enc-1 Z ptp [N]": m["planet_enc_1"]["Z_ptp"]})
 # The exact solver always runs on the rigid-case system (minutes per run on the ~330-DOF reduced case),
 # so these two rows compare the solvers on the rigid case whatever case the rows above use.
@@ -184,12 +197,16 @@ show_table(sens)
 
 # %% [markdown]
 # **Reading the tables.**  The paper publishes no journal-bearing geometry, clearance, oil, masses or
-# errors, so the output-shaft force range is an order-of-magnitude comparison: it is set by the
-# carrier-journal film coefficients and by how gravity enters the carrier-frame equations. The exact
-# solver row shows how much of the output-shaft force is an artefact of the paper's LTI frame
-# coupling (Eq. 5) and of dropping ΔK·ΔX (Eq. 27).  The planet-bearing RMS is dominated by the static
-# load and hardly moves.  If the case row above says `rigid`, the bores are fixed: the twin-layer case
-# (FE + Craig-Bampton, `reduced_case`) was not available when this ran.
+# errors, so the output-shaft force range is an order-of-magnitude comparison.  In this model the
+# carrier tilts on its two journals, so they share its loads by the lever rule about its mass centre
+# (on the differential planets, next to the input journal): the output journal carries ~15 % of the
+# weight and a small dynamic force, the input journal the rest (its range is the paper's order).  The
+# paper's Eq. 5 gives one (H, V) to both journals, which then share every load by their film
+# stiffnesses (row "carrier_tilt = false"); with all four paper forms of the seam (row "paper forms",
+# what this program computed before) the shell's static motion against the grounded supports and the
+# untilting carrier pinch the journals: horizontal means of kN, opposite in sign.  The exact solver row
+# shows how much of the journal forces comes from dropping ΔK·ΔX (Eq. 27).  The planet-bearing RMS is
+# dominated by the static load and hardly moves.
 
 # %%
 write_result("paper_fig05_06_bearing_forces", {

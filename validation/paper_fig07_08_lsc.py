@@ -55,8 +55,8 @@ PAPER = {("differential", "external"): (0.974, 1.032), ("differential", "interna
 WHY = {
     "differential": "pin error 6.4 µm on planet 1 (ISO 1328 f_pt, grade 5), mesh phasing (Parker 2004), "
                     "Fourier solver drops ΔK·ΔX (see exact row below)",
-    "encased": f"pin error 6.4 µm on planet 1 acting against the {CASE} case and stiff s2/r2 supports "
-               "(1e8 N/m); the paper's case compliance and errors are not published",
+    "encased": f"pin error 6.4 µm on planet 1; s2/r2 supports (1e8 N/m) referenced to the {CASE} case at the "
+               "encased plane; the paper's case compliance and errors are not published",
 }
 
 
@@ -89,8 +89,10 @@ show_table(rows)
 #
 # The pin position error (the only planet-specific error in our error set) is what makes the
 # planets share unequally; the table shows the LSC with it removed and doubled, with ζ_mesh moved
-# across Kahraman's range, with the short-bearing theory, and with the exact periodic solver
-# (ΔK·ΔX and exact carrier-journal coupling) on a shorter window.
+# across Kahraman's range, with the short-bearing theory, with the paper's forms of the train-case
+# seam (the floating-member supports to ground; all four paper forms: what this program computed
+# before the seam was written physically), and with the exact periodic solver (ΔK·ΔX) on a shorter
+# window.
 
 # %%
 variants = {
@@ -100,6 +102,10 @@ variants = {
     "mesh ζ = 0.03": "[mesh]\ndamping_ratio = 0.03\n",
     "mesh ζ = 0.10": "[mesh]\ndamping_ratio = 0.10\n",
     "short-bearing theory": '[bearings]\ntheory = "short"\n',
+    "supports to ground (Eqs. 19/21)": '[coupling]\nsupport_reference = "ground"\n',
+    "paper forms (no tilt, Eq. 5, supports to ground, pins at bore masters)":
+        '[coupling]\ncarrier_tilt = false\ncarrier_bearing_coupling = "paper"\nsupport_reference = "ground"\n'
+        'encased_pins = "bore_master"\n',
 }
 sens = []
 for label, extra in variants.items():
@@ -129,13 +135,14 @@ show_table(sens)
 # **Reading the tables.**  With the paper's method (Fourier, Eq. 27) our differential-stage ranges
 # are close to the paper's (B ≈ 1.14 vs 1.133); the exact solver, which keeps ΔK·ΔX, shares the
 # differential load much more evenly (B ≈ 1.005), so much of the paper's differential-stage LSC may
-# be an artefact of its LTI approximation.  The encased-stage LSC is governed by the pin error we
-# assume (the paper gives none) and by the case model: one 6.4 µm pin error gives B_m ≈ 1.40 on the
-# rigid case and ≈ 1.30 on the reduced case, against the paper's 1.03–1.04; without it B_m drops to
-# ≈ 1.05 (rigid) / ≈ 1.14 (reduced), and a compliant case absorbs part of it.  The differential
-# pin error has no effect: the differential sun s1 floats freely (Eq. 15 has no support spring), and
-# with three planets a floating sun compensates one planet's position error exactly.  So the paper's
-# B_p > B_m is not reproduced with our error set; all of it is shown, none tuned away.
+# be an artefact of its LTI approximation.  The encased-stage LSC depends on where the floating
+# members' supports push: against the case at the encased plane (default) B_m is near the paper's
+# 1.03–1.04; against the ground (the paper's Eqs. 19/21 as written) the inner shell's static roll and
+# sway under the ~59 kN·m reaction torque moves the case-held pins against the grounded s2/r2 and B_m
+# rises by ~0.1 (row "supports to ground"; with all four paper forms it was 1.30 on the reduced case).
+# The assumed pin error (the paper gives none) moves B_m by a few 0.01.  The differential pin error
+# has no effect: the differential sun s1 floats freely (Eq. 15 has no support spring), and with three
+# planets a floating sun compensates one planet's position error exactly.
 
 # %%
 write_result("paper_fig07_08_lsc", {"case": CASE, "case_note": CASE_NOTE, "coarse": COARSE,
