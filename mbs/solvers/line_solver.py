@@ -95,9 +95,23 @@ def interface_basis(blocks, n_case: int) -> np.ndarray:
     if not rows:
         return np.zeros((n_case, 0))
     A = np.vstack(rows)
-    _, sv, Vt = np.linalg.svd(A, full_matrices=False)
-    r = int(np.sum(sv > RANK_TOL * sv[0]))
-    return Vt[:r].T.copy()
+    # the row space of a tall A from a random sketch of its range (rank ≪ n_case): exact once the sketch
+    # has more columns than the rank, which the loop makes sure of
+    rng = np.random.default_rng(12345)
+    k = min(64, n_case)
+    while True:
+        Y = A.T @ rng.standard_normal((A.shape[0], k))
+        U, sv, _ = np.linalg.svd(Y, full_matrices=False)
+        r = int(np.sum(sv > RANK_TOL * sv[0])) if sv[0] > 0 else 0
+        if r < k - 8 or k >= n_case:
+            break
+        k = min(2 * k, n_case)
+    Q = U[:, :r]
+    if np.abs(A - (A @ Q) @ Q.T).max() > 1e-10 * np.abs(A).max():   # the sketch missed a direction
+        _, sv, Vt = np.linalg.svd(A, full_matrices=False)
+        r = int(np.sum(sv > RANK_TOL * sv[0]))
+        Q = Vt[:r].T
+    return np.ascontiguousarray(Q)
 
 
 @dataclass
@@ -131,11 +145,18 @@ class LineSolver:
         Mt[cc] -= Mc
         Dt[cc] -= Cc
         other = np.setdiff1d(np.arange(n), cd)
-        blocks = []
-        for A in (Kt, Mt, Dt) + tuple(self.extra):
-            for B in (A[:, cd], A[cd, :].T):
-                blocks += [B.real, B.imag] if np.iscomplexobj(B) else [B]
-        T = interface_basis(blocks, len(cd))
+        def case_blocks(mats):
+            out = []
+            for A in mats:
+                for B in (A[:, cd], A[cd, :].T):
+                    out += [B.real, B.imag] if np.iscomplexobj(B) else [B]
+            return out
+        # the directions the periodic parts (``extra``) touch come first, so that they stay few coordinates
+        T1 = interface_basis(case_blocks(self.extra), len(cd))
+        rest = [b - (b @ T1) @ T1.T for b in case_blocks((Kt, Mt, Dt))]
+        T2 = interface_basis(rest, len(cd))
+        T = np.hstack([T1, T2 - T1 @ (T1.T @ T2)])
+        T, _ = np.linalg.qr(T) if T.shape[1] else (T, None)
         if T.shape[1] == len(cd):
             self.info.update(reason="every case DOF is coupled: nothing to condense")
             return
