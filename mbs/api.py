@@ -31,9 +31,9 @@ def load_case(cfg: GearboxConfig):
         if not Path(cfg.case.file).is_file():
             raise ConfigError(f"case.file: {cfg.case.file!r} does not exist")
         return CaseSuperelement.load(cfg.case.file)
-    from reduced_case import default_case
-    return default_case(n_isolators=cfg.case.n_isolators, k_radial_N_m=cfg.case.isolator_stiffness,
-                        c_radial_Ns_m=cfg.case.isolator_damping)
+    from reduced_case.case_file import geometry_shells
+    shells = geometry_shells(cfg.case.isolator_rows).with_inner_mass(cfg.case.inner_shell_mass_scale)
+    return shells.with_isolators(cfg.case.n_isolators, cfg.case.isolator_stiffness, cfg.case.isolator_damping)
 
 
 def build_system(cfg: GearboxConfig, case=None, tol: float | None = None) -> LinearSystem:

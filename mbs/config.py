@@ -157,6 +157,11 @@ class Case:
     isolator_stiffness: float = option(7.3e6, "stiffness", 0.0, 1e12, "radial isolator stiffness [N/m] (paper 7.3e6)", lo_open=True)
     isolator_damping: float = option(6.6e5, "damping", 0.0, 1e10, "radial isolator damping [N·s/m] (paper 6.6e5)")
     file: str = option("", None, doc="path of a reduced-case .npz to use instead of the default twin-layer case")
+    inner_shell_mass_scale: float = option(1.0, None, 0.1, 10.0, "uniform density factor of the inner shell of the "
+                                           "default twin-layer case (sensitivity studies) [-]")
+    isolator_rows: tuple = option((), "length", 0.0, 10.0, "axial positions of the isolator rings of the default "
+                                  "twin-layer case [m] (empty: the geometry's one ring at mid-length; others are "
+                                  "meshed and reduced once, then cached)")
 
 
 @dataclass(frozen=True)

@@ -84,36 +84,51 @@ class Lines:
 
     def evaluate(self, t: np.ndarray) -> np.ndarray:
         """Time signal on grid ``t`` [s]: shape (T,) or (n, T)."""
-        if len(self.freqs) == 0:
-            shape = self.amps.shape[1:]
-            return np.zeros(shape + (len(t),))
         t = np.asarray(t, float)
-        out = np.empty(self.amps.shape[1:] + (len(t),))
-        # time chunks keep the (L, chunk) cos/sin tables near 32 MB whatever the line count
-        chunk = max(256, int(2 ** 22 // max(len(self.freqs), 1)))
-        for s0 in range(0, len(t), chunk):
-            out[..., s0:s0 + chunk] = Phasors(self.freqs, t[s0:s0 + chunk]).evaluate(self.amps)
-        return out
+        if len(self.freqs) == 0:
+            return np.zeros(self.amps.shape[1:] + (len(t),))
+        return Phasors(self.freqs, t).evaluate(self.amps)
 
 
 class Phasors:
-    """cos/sin tables of one set of line frequencies on one time grid: every evaluation of
-    amplitudes on those lines is then two matrix products, no trigonometry (post-processing
+    """exp(iωt) of one set of line frequencies on one time grid, in factored form: on a uniform grid
+    t_k = t0 + k·dt with k = b·C + c, exp(iω t_k) = exp(iω(t0 + b·C·dt)) · exp(iω·c·dt), an (L, B) block
+    table times an (L, C) inner table, B·C ≥ T, B ≈ C ≈ √T.  Each factor is exact to rounding (no
+    recurrence), the tables take L·(B + C) numbers instead of L·T, and an evaluation is two real matrix
+    products of (r·B, L)·(L, C) — the flops of a full cos/sin table without building it (post-processing
     projects the same spectrum several times: bearings, supports, meshes, foundation)."""
 
-    def __init__(self, freqs: np.ndarray, t: np.ndarray):
-        arg = 2 * np.pi * np.outer(freqs, np.asarray(t, float))
-        self.freqs = freqs
-        self.cos, self.sin = np.cos(arg), np.sin(arg)
+    _CHUNK_BYTES = 64 * 2 ** 20   # the scaled block table (L, rows, B) per chunk of rows
 
-    @staticmethod
-    def nbytes(n_lines: int, n_times: int) -> int:
-        return 16 * n_lines * n_times
+    def __init__(self, freqs: np.ndarray, t: np.ndarray):
+        self.freqs = freqs
+        f = np.asarray(freqs, float)[:, None]
+        t = np.asarray(t, float)
+        n = len(t)
+        dt = (t[-1] - t[0]) / (n - 1) if n > 1 else 0.0
+        if n > 64 and np.abs(t - (t[0] + dt * np.arange(n))).max() <= 1e-9 * dt:
+            inner = int(np.ceil(np.sqrt(n)))
+            blocks = -(-n // inner)
+            self.block = np.exp(2j * np.pi * f * (t[0] + dt * inner * np.arange(blocks))[None, :])
+            within = np.exp(2j * np.pi * f * (dt * np.arange(inner))[None, :])
+        else:                                               # any grid: one block holding every time
+            self.block = np.ones((len(f), 1), complex)
+            within = np.exp(2j * np.pi * f * t[None, :])
+        self.n_times = n
+        self._within_re, self._within_im = np.ascontiguousarray(within.real), np.ascontiguousarray(within.imag)
 
     def evaluate(self, amps: np.ndarray) -> np.ndarray:
         """Time signal (T,) or (r, T) of amplitudes (L,) or (L, r) on these lines:
-        Re(a·e^{iωt}) = Re a·cos − Im a·sin, two real products instead of one complex one."""
+        Re Σ_l a_l·blk_lb·in_lc = Re(a·blk)ᵀ·Re in − Im(a·blk)ᵀ·Im in, per chunk of rows."""
         if amps.ndim == 1:
-            return amps.real @ self.cos - amps.imag @ self.sin
-        return amps.real.T @ self.cos - amps.imag.T @ self.sin
-
+            return self.evaluate(amps[:, None])[0]
+        L, r = amps.shape
+        B, C = self.block.shape[1], self._within_re.shape[1]
+        out = np.empty((r, self.n_times))
+        step = max(1, self._CHUNK_BYTES // max(16 * L * B, 1))
+        for j0 in range(0, r, step):
+            a = amps[:, j0:j0 + step]
+            W = (a[:, :, None] * self.block[:, None, :]).reshape(L, -1)           # (L, rows·B)
+            Z = W.real.T @ self._within_re - W.imag.T @ self._within_im          # (rows·B, C)
+            out[j0:j0 + a.shape[1]] = Z.reshape(a.shape[1], B * C)[:, :self.n_times]
+        return out

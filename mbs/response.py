@@ -15,9 +15,6 @@ import numpy as np
 from .system import LinearSystem
 
 
-PHASOR_BUDGET_BYTES = 1024 * 2 ** 20  # cos/sin tables kept per response up to this size (else chunked)
-
-
 @dataclass
 class Response:
     """q(t), q̇(t) on the model's DOFs.
@@ -36,7 +33,7 @@ class Response:
     contact_loss: bool = False  # mesh forces clipped at zero (tooth separation) when True
     qdd: np.ndarray | None = None  # (n, T) m/s², when the solver has it exactly (else differentiated)
     lines: object | None = None    # the solver's line spectrum of q incl. DC (frequency-domain solvers)
-    _phasors: object | None = field(default=None, repr=False, compare=False)   # cached cos/sin tables
+    _phasors: object | None = field(default=None, repr=False, compare=False)   # cached factored exp(iωt) tables
     s: np.ndarray | None = None    # (T,) kinematic time [s]: the nominal motion's clock (s = t at constant speed)
     sdot: np.ndarray | None = None  # (T,) ds/dt, the speed ratio [-] (1 at constant speed)
 
@@ -82,14 +79,12 @@ class Response:
         2 acceleration [m/s²] (exact from the lines when the solver has them)."""
         R = np.atleast_2d(np.asarray(R, float))
         if self.lines is not None:
-            from .lines import Lines, Phasors
+            from .lines import Phasors
             freqs = self.lines.freqs
             amps = (self.lines.amps @ R.T) * ((2j * np.pi * freqs) ** order)[:, None]
-            if Phasors.nbytes(len(freqs), len(self.t)) <= PHASOR_BUDGET_BYTES:
-                if self._phasors is None or self._phasors.freqs is not freqs:
-                    self._phasors = Phasors(freqs, self.t)
-                return self._phasors.evaluate(amps)
-            return Lines(freqs, amps).evaluate(self.t)      # time-chunked, any line count
+            if self._phasors is None or self._phasors.freqs is not freqs:
+                self._phasors = Phasors(freqs, self.t)
+            return self._phasors.evaluate(amps)
         if order == 0:
             return R @ self.q
         if order == 1:

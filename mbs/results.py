@@ -264,6 +264,10 @@ class Results:
                 "rms_dynamic": dyn(F), "method": self.foundation_method}
             out["transmissibility"] = {"bearings_to_foundation_rms_dynamic": dyn(F) / max(dyn(B), 1e-30),
                                        "force_into_structure_rms_dynamic_N": dyn(B)}
+        from .spectra import bearing_rms_by_group
+        groups = bearing_rms_by_group(self.response)
+        if groups:
+            out["rms_by_line_N"] = groups      # Eq. 31 split by line origin (long-time, see mbs.spectra)
         out["spectral_lines"] = {name: {d: self.leading_lines(name, d) for d in DIRECTIONS}
                                  for name in self.bearing}
         out["solver_info"] = {k: v for k, v in self.response.meta.items() if k != "line_frequencies_Hz"}

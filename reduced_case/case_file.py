@@ -102,6 +102,22 @@ def default_shells(cache: str | os.PathLike | None = None, progress=None, mesh_p
     return shells_for_mesh(mesh, layout, cache=cache, progress=progress, provenance=prov)
 
 
+def geometry_shells(isolator_rows_x=(), cache: str | os.PathLike | None = None, progress=None) -> TwinLayerCase:
+    """Level-1 shells of the default geometry with its isolator rings at ``isolator_rows_x`` [m] (empty: the
+    default one ring): meshed at the default size and reduced once, both cached by content."""
+    rows = tuple(float(x) for x in isolator_rows_x)
+    if not rows:
+        return default_shells(cache=cache, progress=progress)
+    g = CaseGeometry.from_gears(isolator_rows_x=rows)
+    key = hashlib.sha256(json.dumps(dict(g=g.to_dict(), size=DEFAULT_MESH_SIZE, code=CODE_VERSION),
+                                    sort_keys=True).encode()).hexdigest()[:16]
+    mesh_path = cache_dir(cache) / f"twin_layer-{key}.npz"
+    if not mesh_path.exists():
+        make_default_mesh(mesh_path, geometry=g, progress=progress)
+    prov = dict(source=mesh_path.name, geometry=g.to_dict(), mesh_size_m=DEFAULT_MESH_SIZE)
+    return shells_for_mesh(load_npz(mesh_path), Layout.from_geometry(g), cache=cache, progress=progress, provenance=prov)
+
+
 def default_case(n_isolators: int = 18, k_radial_N_m=7.3e6, c_radial_Ns_m=6.6e5, k_tangential_N_m=None,
                  k_axial_N_m=None, c_tangential_Ns_m=None, c_axial_Ns_m=None, cutoff_Hz: float | None = None,
                  reduction: str = "craig-bampton", cache: str | os.PathLike | None = None) -> CaseSuperelement:

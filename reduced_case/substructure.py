@@ -497,6 +497,22 @@ class TwinLayerCase:
 
         return default_shells(**kw)
 
+    def with_inner_mass(self, scale: float) -> "TwinLayerCase":
+        """The same case with the inner shell's density scaled uniformly by ``scale`` (exact at the reduced
+        level: the reduction basis of a shell does not depend on its density's scale, only the modal
+        frequencies do, and M scales)."""
+        import dataclasses as dc
+        import hashlib
+        if scale == 1.0:
+            return self
+        inner = dc.replace(self.inner, M=self.inner.M * scale,
+                           inertia=None if self.inner.inertia is None else self.inner.inertia * scale,
+                           foundation_M=None if self.inner.foundation_M is None else self.inner.foundation_M * scale,
+                           mode_freqs_Hz=self.inner.mode_freqs_Hz / np.sqrt(scale))
+        prov = dict(self.provenance, inner_shell_mass_scale=float(scale))
+        h = hashlib.sha256(f"{self.content_hash}|inner_mass*{scale!r}".encode()).hexdigest()
+        return TwinLayerCase(inner, self.outer, self.layout, prov, h, self.zeta)
+
     # ------------------------------------------------------------------ level 2
     def _select(self, rb: ReducedBody, seat_idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         n0 = rb.n_master_dof + rb.n_modes

@@ -38,6 +38,17 @@ def baseline_rigid():
     return rigid_system()
 
 
+@pytest.fixture(scope="session")
+def reproduction_dir(tmp_path_factory):
+    """One quick reproduction (gearbox reproduce --quick: 50-period window, 3 counts, 4 stiffnesses, both
+    solvers, two sensitivity variants) shared by the tests that read it and by the paper notebooks."""
+    from mbs.reproduce import run_reproduction
+    from mbs.sweep import SerialExecutor
+    out = tmp_path_factory.mktemp("reproduction")
+    run_reproduction(out, ("fourier", "exact"), quick=True, executor=SerialExecutor(), log=lambda m: None)
+    return out
+
+
 def lumped_twin_layer_case(n_isolators: int, k_radial_N_m: float, c_radial_Ns_m: float):
     """A tiny stand-in for the reduced twin-layer case (tests only): the seven bores on a rigid inner shell
     of 800 kg (stiff 5e9 N/m links), the shell on n radial isolators to the ground; evenly spaced radial

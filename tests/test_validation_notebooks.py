@@ -37,10 +37,12 @@ def figures_dir(tmp_path_factory):
 _RUNS: dict[str, dict] = {}
 
 
-def run_notebook(stem: str, figures_dir: Path) -> dict:
+def run_notebook(stem: str, figures_dir: Path, reproduction: Path | None = None) -> dict:
     """Run one notebook once per session; return its JSON results."""
     if stem not in _RUNS:
         env = dict(os.environ, VALIDATION_COARSE="1", VALIDATION_FIGURES=str(figures_dir), MPLBACKEND="Agg")
+        if reproduction is not None:
+            env["VALIDATION_REPRODUCTION"] = str(reproduction)
         env.setdefault("OPENBLAS_NUM_THREADS", "1")
         env.setdefault("OMP_NUM_THREADS", "1")
         env["PYTHONPATH"] = os.pathsep.join([str(ROOT), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
@@ -145,8 +147,19 @@ def _complete(table):
         assert all(str(v).strip() for v in row.values()), row
 
 
-def test_paper_fig05_06(figures_dir):
-    r = run_notebook("paper_fig05_06_bearing_forces", figures_dir)
+def _verdicts(rows):
+    """Every verdict row a notebook shows carries one of the three words per solver and a cause."""
+    assert rows
+    for row in rows:
+        for k, v in row.items():
+            if k in ("fourier", "exact", "modal"):
+                assert v.split(" / ")[0] in ("reproduced", "partly", "not reproduced"), row
+        assert row["why"].strip(), row
+
+
+def test_paper_fig05_06(figures_dir, reproduction_dir):
+    r = run_notebook("paper_fig05_06_bearing_forces", figures_dir, reproduction_dir)
+    _verdicts(r["verdicts"])
     _complete(r["table"])
     inp, out = r["baseline"]["input"], r["baseline"]["output"]
     # the tilting carrier shares its weight by the lever rule (the table's row): input : output = 5.63 on the
@@ -161,15 +174,16 @@ def test_paper_fig05_06(figures_dir):
     paper = next(v for k, v in sens.items() if k.startswith("paper forms"))
     assert paper["input Z mean [N]"] * paper["output Z mean [N]"] < 0
     assert max(abs(paper["input Z mean [N]"]), abs(paper["output Z mean [N]"])) > 10 * abs(inp["Z_mean"])
-    ex, fo = sens["exact (short window, rigid case)"], sens["Fourier (short window, rigid case)"]
+    ex, fo = sens["exact (short window)"], sens["Fourier (short window)"]
     # the notebook's explanation: dropping ΔK·ΔX (Eq. 27) inflates the carrier-journal forces
     assert ex["output RMS [N]"] < 0.9 * fo["output RMS [N]"]
     # the planet-bearing RMS is dominated by the static load: solver-independent within 1 %
     assert ex["enc-1 RMS [N]"] == pytest.approx(fo["enc-1 RMS [N]"], rel=0.01)
 
 
-def test_paper_fig07_08(figures_dir):
-    r = run_notebook("paper_fig07_08_lsc", figures_dir)
+def test_paper_fig07_08(figures_dir, reproduction_dir):
+    r = run_notebook("paper_fig07_08_lsc", figures_dir, reproduction_dir)
+    _verdicts(r["verdicts"])
     _complete(r["table"])
     ours, paper = r["ours"], r["paper"]
     # with the paper's method the differential-stage LSC lands near the paper's (B 1.133)
@@ -182,35 +196,26 @@ def test_paper_fig07_08(figures_dir):
     sens = {row["variant"]: row for row in r["sensitivity"]}
     assert abs(ours["encased B"] - 1.043) < 0.05
     paper = next(k for k in sens if k.startswith("paper forms"))
-    same_case = [v for v in sens if "rigid case" not in v]
+    same_case = [v for v in sens if "short window" not in v]
     assert max(same_case, key=lambda v: sens[v]["encased B"]) == paper
     assert sens["supports to ground (Eqs. 19/21)"]["encased B"] - sens["baseline"]["encased B"] > 0.05
     assert sens[paper]["encased B"] - sens["baseline"]["encased B"] > 0.15
     # ... and the differential one partly by the LTI approximation
-    ex, fo = sens["exact (short window, rigid case)"], sens["Fourier (short window, rigid case)"]
+    ex, fo = sens["exact (short window)"], sens["Fourier (short window)"]
     assert ex["differential B"] < fo["differential B"] - 0.05
 
 
-@pytest.mark.parametrize("stem, n", [("paper_fig09_11_isolator_count", "counts"),
-                                     ("paper_fig12_14_isolator_stiffness", "stiffness_N_per_um")])
-def test_paper_sweeps(figures_dir, stem, n):
-    r = run_notebook(stem, figures_dir)
-    _complete(r["table"])
-    for label, pts in r["curves"].items():
-        assert len(pts) == len(r[n]) >= 3, label
-        for p in pts:
-            assert all(v > 0 for v in p.values()), (label, p)
-    if r["case"] == "rigid":
-        rigid = r["curves"]["rigid case (bores fixed)"]
-        assert all(p == rigid[0] for p in rigid)      # flat by construction, and shown as such
-        assert "lumped surrogate case" in r["curves"]
-
-
-@pytest.mark.parametrize("stem", PAPER)
-def test_paper_notebook_used_the_reduced_case(figures_dir, stem):
-    """The paper notebooks are meant to run on the FE + Craig-Bampton case; on the rigid case they are
-    a reduced reproduction (stated in their tables)."""
-    r = run_notebook(stem, figures_dir)
-    if r["case"] != "reduced":
-        pytest.xfail(f"{stem} ran on the rigid case: {r['case_note']}")
+@pytest.mark.parametrize("stem, n, prefix", [("paper_fig09_11_isolator_count", "counts", ("count.",)),
+                                             ("paper_fig12_14_isolator_stiffness", "stiffness_N_per_um",
+                                              ("stiffness.", "conclusions."))])
+def test_paper_sweeps(figures_dir, reproduction_dir, stem, n, prefix):
+    """The sweep notebooks show the reproduction's studies and verdicts (no computation of their own): every
+    curve has a point per grid value, every claim of their sections is in the table with a verdict."""
+    r = run_notebook(stem, figures_dir, reproduction_dir)
     assert r["case"] == "reduced"
+    for label, pts in r["curves"].items():
+        assert len(pts) == len(r[n]) >= 3 and all(v > 0 for v in pts), label
+    rep = json.loads((reproduction_dir / "reproduction.json").read_text())
+    want = {c["claim"] for c in rep["claims"] if c["id"].startswith(prefix)}
+    assert want == {row["claim"] for row in r["table"]}
+    _verdicts(r["table"])

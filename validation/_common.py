@@ -6,6 +6,8 @@ Environment variables (read once, in each notebook's parameters cell):
   full resolution.
 * ``VALIDATION_FIGURES=<dir>`` — where figures (PNG) and each notebook's ``<name>.json`` go
   (default ``validation/_figures``, git-ignored).  Figures are never committed.
+* ``VALIDATION_REPRODUCTION=<dir>`` — the ``gearbox reproduce`` output the paper notebooks read (default
+  ``<figures>/reproduction``; computed there on first use, on quick settings with ``VALIDATION_COARSE=1``).
 """
 from __future__ import annotations
 
@@ -27,6 +29,9 @@ FIGURES = Path(os.environ.get("VALIDATION_FIGURES") or (Path(__file__).resolve()
 FIGURES.mkdir(parents=True, exist_ok=True)
 
 RIGID_TOML = '[case]\nmodel = "rigid"\n'
+# the reproduction (gearbox reproduce) the paper notebooks read; computed there on first use
+REPRODUCTION = Path(os.environ.get("VALIDATION_REPRODUCTION") or (FIGURES / "reproduction"))
+CASE, CASE_NOTE = "reduced", "reduced_case twin-layer case (FE + Craig-Bampton, the committed coarse mesh)"
 
 
 def savefig(fig, name: str) -> Path:
@@ -65,47 +70,3 @@ def write_result(name: str, data: dict) -> None:
     p = FIGURES / f"{name}.json"
     p.write_text(json.dumps(data, indent=1, default=float))
     print(f"numbers -> {p}")
-
-
-def case_model():
-    """Which case the paper notebooks can use: ("reduced", default_case) or ("rigid", None)."""
-    try:
-        from reduced_case import default_case  # noqa: F401
-    except ImportError as e:
-        return "rigid", f"reduced_case.default_case not importable ({e}); runs use the rigid-case limit"
-    return "reduced", "reduced_case.default_case (Craig-Bampton twin-layer case)"
-
-
-SWEEP_BEARINGS = ("input", "output") + tuple(f"planet_enc_{j}" for j in range(1, 6))
-
-
-def sweep_point(cfg, case=None) -> dict:
-    """RMS resultant bearing forces (Eq. 31) and the LSCs B_p, B_m of one configuration (Fourier solver)."""
-    from mbs import api
-    system = api.build_system(cfg, case=case) if case is not None else api.build_system(cfg)
-    r = api.run(cfg, system=system)
-    out = {f"F_{b} [N]": r.rms_resultant(b) for b in SWEEP_BEARINGS}
-    out["B_p"] = r.lsc("differential")["B"]
-    out["B_m"] = r.lsc("encased")["B"]
-    return out
-
-
-def trend(values, x=None) -> str:
-    """'falls', 'rises' or 'flat' (|relative change| < 1e-8) from first to last, with the relative change."""
-    a, b = values[0], values[-1]
-    rel = (b - a) / abs(a) if a else 0.0
-    word = "flat" if abs(rel) < 1e-8 else ("rises" if rel > 0 else "falls")
-    return f"{word} ({rel:+.2%})" if abs(rel) >= 1e-3 or word == "flat" else f"{word} ({rel:+.1e})"
-
-
-def compare_trend(paper: str, values) -> str:
-    """Difference column of the sweep tables: does our trend have the paper's direction?"""
-    a, b = values[0], values[-1]
-    rel = (b - a) / abs(a) if a else 0.0
-    word = paper.split()[0]
-    if word == "levels":
-        return "levels off (|Δ| < 1 %)" if abs(rel) < 0.01 else f"does not level off ({rel:+.1%})"
-    if abs(rel) < 1e-8:
-        return "no effect (paper: " + word + ")"
-    ours = "rises" if rel > 0 else "falls"
-    return "same direction" if ours == word else "opposite direction"

@@ -24,7 +24,8 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(globals().get("__file__", "validation/x.py"))))
-from _common import COARSE, FIGURES, RIGID_TOML, case_model, savefig, show_table, write_result  # noqa: E402
+from _common import (CASE, CASE_NOTE, COARSE, FIGURES, REPRODUCTION, savefig,  # noqa: E402
+                     show_table, write_result)
 
 # window in differential mesh periods (f1 = 1944 Hz): 1600 = 0.82 s ≈ 2.1 carrier revolutions
 N_PERIODS, SAMPLES = (400, 16) if COARSE else (1600, 32)
@@ -39,10 +40,9 @@ from mbs import api  # noqa: E402
 from mbs.config import loads  # noqa: E402
 from mbs.plots import bearing_figure  # noqa: E402
 
-CASE, CASE_NOTE = case_model()
 print("case model:", CASE, "—", CASE_NOTE)
 solver_toml = f"[solver]\nn_mesh_periods = {N_PERIODS}\nsamples_per_period = {SAMPLES}\n"
-base_toml = (RIGID_TOML if CASE == "rigid" else "") + solver_toml
+base_toml = solver_toml
 cfg = loads(base_toml)
 system = api.build_system(cfg)
 res = api.run(cfg, system=system)
@@ -182,13 +182,12 @@ for label, extra in variants.items():
                  "output Y ptp [N]": m["output"]["Y_ptp"], "output Z mean [N]": m["output"]["Z_mean"],
                  "input Z mean [N]": m["input"]["Z_mean"], "enc-1 RMS [N]": m["planet_enc_1"]["rms"],
                  "enc-1 Z ptp [N]": m["planet_enc_1"]["Z_ptp"]})
-# The exact solver always runs on the rigid-case system (minutes per run on the ~330-DOF reduced case),
-# so these two rows compare the solvers on the rigid case whatever case the rows above use.
-short = loads(RIGID_TOML + f"[solver]\nn_mesh_periods = {N_PERIODS_EXACT}\nsamples_per_period = {SAMPLES}\n")
-rigid_system = system if CASE == "rigid" else api.build_system(short)
+# The two solvers on one system of the case above, on a shorter window (the exact one takes seconds).
+short = loads(f"[solver]\nn_mesh_periods = {N_PERIODS_EXACT}\nsamples_per_period = {SAMPLES}\n")
+short_system = api.build_system(short)
 exact_kw = dict(tol=1e-6, prune=1e-9) if COARSE else {}
-for label, solver, kw in (("Fourier (short window, rigid case)", "fourier", {}), ("exact (short window, rigid case)", "exact", exact_kw)):
-    r = api.run(short, solver=solver, system=rigid_system, **kw)
+for label, solver, kw in (("Fourier (short window)", "fourier", {}), ("exact (short window)", "exact", exact_kw)):
+    r = api.run(short, solver=solver, system=short_system, **kw)
     m = metrics(r)
     sens.append({"variant": label, "output RMS [N]": m["output"]["rms"], "output Z ptp [N]": m["output"]["Z_ptp"],
                  "output Y ptp [N]": m["output"]["Y_ptp"], "enc-1 RMS [N]": m["planet_enc_1"]["rms"],
@@ -208,7 +207,27 @@ show_table(sens)
 # shows how much of the journal forces comes from dropping ΔK·ΔX (Eq. 27).  The planet-bearing RMS is
 # dominated by the static load and hardly moves.
 
+# %% [markdown]
+# ## The paper's claims of these figures, with the reproduction's verdicts
+#
+# Read from the reproduction (`gearbox reproduce`; computed first if missing), which judges every claim by
+# the rules written in its report, on the Fourier and the exact solver.
+
+# %%
+from mbs.reproduce import load_or_run  # noqa: E402
+
+rep, _ = load_or_run(REPRODUCTION, quick=COARSE, progress=False)
+verdicts = []
+for r in rep["claims"]:
+    if r["id"].startswith(("fig5.", "fig6.")):
+        v = {"claim": r["claim"], "paper": r["paper"]}
+        for s_, w in r["verdict"].items():
+            v[s_] = w + (f" / dyn. {r['verdict_dynamic'][s_]}" if "verdict_dynamic" in r else "")
+        v["why"] = (next(iter(r["why"].values())) or "—")[:300]
+        verdicts.append(v)
+show_table(verdicts)
+
 # %%
 write_result("paper_fig05_06_bearing_forces", {
     "case": CASE, "case_note": CASE_NOTE, "coarse": COARSE, "window_s": res.summary()["window_s"],
-    "baseline": m0, "table": rows, "sensitivity": sens})
+    "baseline": m0, "table": rows, "sensitivity": sens, "verdicts": verdicts})

@@ -23,7 +23,8 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(globals().get("__file__", "validation/x.py"))))
-from _common import COARSE, FIGURES, RIGID_TOML, case_model, savefig, show_table, write_result  # noqa: E402
+from _common import (CASE, CASE_NOTE, COARSE, FIGURES, REPRODUCTION, savefig,  # noqa: E402
+                     show_table, write_result)
 
 N_PERIODS, SAMPLES = (200, 16) if COARSE else (1600, 32)
 N_PERIODS_EXACT = 100 if COARSE else 400
@@ -36,9 +37,8 @@ from mbs import api  # noqa: E402
 from mbs.config import loads  # noqa: E402
 from mbs.plots import lsc_figure  # noqa: E402
 
-CASE, CASE_NOTE = case_model()
 print("case model:", CASE, "—", CASE_NOTE)
-prefix = RIGID_TOML if CASE == "rigid" else ""
+prefix = ""
 solver_toml = f"[solver]\nn_mesh_periods = {N_PERIODS}\nsamples_per_period = {SAMPLES}\n"
 cfg = loads(prefix + solver_toml)
 system = api.build_system(cfg)
@@ -113,20 +113,12 @@ for label, extra in variants.items():
     o = lsc_rows(r)
     sens.append({"variant": label, **{k: (f"{v[0]:.3f} – {v[1]:.3f}" if isinstance(v, list) else v)
                                       for k, v in o.items() if "B" in k or "internal" in k}})
-if CASE == "rigid":   # the lumped stand-in case (validation/_surrogate_case.py), clearly not the FE case
-    from _surrogate_case import surrogate_case
-    c_s = loads(solver_toml)
-    o = lsc_rows(api.run(c_s, system=api.build_system(c_s, case=surrogate_case(18))))
-    sens.append({"variant": "lumped surrogate case (18 isolators)",
-                 **{k: (f"{v[0]:.3f} – {v[1]:.3f}" if isinstance(v, list) else v)
-                    for k, v in o.items() if "B" in k or "internal" in k}})
-# The exact solver always runs on the rigid-case system (minutes per run on the ~330-DOF reduced case),
-# so these two rows compare the solvers on the rigid case whatever case the rows above use.
-short = loads(RIGID_TOML + f"[solver]\nn_mesh_periods = {N_PERIODS_EXACT}\nsamples_per_period = {SAMPLES}\n")
-rigid_system = system if CASE == "rigid" else api.build_system(short)
+# The two solvers on one system of the case above, on a shorter window (the exact one takes seconds).
+short = loads(f"[solver]\nn_mesh_periods = {N_PERIODS_EXACT}\nsamples_per_period = {SAMPLES}\n")
+short_system = api.build_system(short)
 exact_kw = dict(tol=1e-6, prune=1e-9) if COARSE else {}
-for label, solver, kw in (("Fourier (short window, rigid case)", "fourier", {}), ("exact (short window, rigid case)", "exact", exact_kw)):
-    o = lsc_rows(api.run(short, solver=solver, system=rigid_system, **kw))
+for label, solver, kw in (("Fourier (short window)", "fourier", {}), ("exact (short window)", "exact", exact_kw)):
+    o = lsc_rows(api.run(short, solver=solver, system=short_system, **kw))
     sens.append({"variant": label, **{k: (f"{v[0]:.3f} – {v[1]:.3f}" if isinstance(v, list) else v)
                                       for k, v in o.items() if "B" in k or "internal" in k}})
 show_table(sens)
@@ -144,7 +136,27 @@ show_table(sens)
 # has no effect: the differential sun s1 floats freely (Eq. 15 has no support spring), and with three
 # planets a floating sun compensates one planet's position error exactly.
 
+# %% [markdown]
+# ## The paper's claims of these figures, with the reproduction's verdicts
+#
+# Read from the reproduction (`gearbox reproduce`; computed first if missing), which judges every claim by
+# the rules written in its report, on the Fourier and the exact solver.
+
+# %%
+from mbs.reproduce import load_or_run  # noqa: E402
+
+rep, _ = load_or_run(REPRODUCTION, quick=COARSE, progress=False)
+verdicts = []
+for r in rep["claims"]:
+    if r["id"].startswith(("fig7.", "fig8.")):
+        v = {"claim": r["claim"], "paper": r["paper"]}
+        for s_, w in r["verdict"].items():
+            v[s_] = w + (f" / dyn. {r['verdict_dynamic'][s_]}" if "verdict_dynamic" in r else "")
+        v["why"] = (next(iter(r["why"].values())) or "—")[:300]
+        verdicts.append(v)
+show_table(verdicts)
+
 # %%
 write_result("paper_fig07_08_lsc", {"case": CASE, "case_note": CASE_NOTE, "coarse": COARSE,
                                     "ours": ours, "paper": {f"{s} {k}": v for (s, k), v in PAPER.items()},
-                                    "table": rows, "sensitivity": sens})
+                                    "table": rows, "sensitivity": sens, "verdicts": verdicts})

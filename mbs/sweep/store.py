@@ -152,6 +152,8 @@ class ResultStore:
         rms_dyn = np.full(shape + (nb,), np.nan)
         stat = {k: np.full(shape + (nb, 2), np.nan) for k in ("mean", "min", "max")}
         B = np.full(shape + (len(STAGES),), np.nan)
+        from ..spectra import GROUPS
+        by_line = np.full(shape + (nb, len(GROUPS)), np.nan)
         status = np.full(shape, "pending", dtype=object)
         key = np.full(shape, "", dtype=object)
         error = np.full(shape, "", dtype=object)
@@ -177,10 +179,13 @@ class ResultStore:
                 rms_dyn[pos + (j,)] = bf.get("rms_dynamic", np.nan)   # records of older versions lack it
                 for k in stat:
                     stat[k][pos + (j,)] = [bf["Z"][k], bf["Y"][k]]
+                lines = s.get("rms_by_line_N", {}).get(b)
+                if lines:
+                    by_line[pos + (j,)] = [lines.get(g, np.nan) for g in GROUPS]
             for j, st in enumerate(STAGES):
                 if st in s.get("lsc", {}):
                     B[pos + (j,)] = s["lsc"][st]["B"]
-        coords = {"bearing": bearings, "direction": ["Z", "Y"], "stage": list(STAGES)}
+        coords = {"bearing": bearings, "direction": ["Z", "Y"], "stage": list(STAGES), "line_group": list(GROUPS)}
         for i, d in enumerate(manifest["dims"]):
             for f in d["fields"]:
                 vals = [None] * d["size"]
@@ -204,6 +209,9 @@ class ResultStore:
             {"rms_resultant": (*vd(rms, ("bearing",)), {"units": "N", "long_name": "RMS resultant bearing force (Eq. 31)"}),
              "rms_dynamic": (*vd(rms_dyn, ("bearing",)), {"units": "N", "long_name": "RMS resultant of the dynamic bearing force (Eq. 31, mean removed)"}),
              "B": (*vd(B, ("stage",)), {"units": "1", "long_name": "load sharing coefficient B of the stage (Eq. 30)"}),
+             "rms_by_line": (*vd(by_line, ("bearing", "line_group")),
+                             {"units": "N", "long_name": "RMS resultant (Eq. 31) by line origin: static, rotation "
+                                                         "orders, mesh orders (quadrature parts, mbs.spectra)"}),
              **{f"bearing_force_{k}": (*vd(v, ("bearing", "direction")), {"units": "N", "long_name": f"{k} bearing force"})
                 for k, v in stat.items()},
              "status": vd(status.astype(str)), "case_key": vd(key.astype(str)), "error": vd(error.astype(str)),

@@ -53,7 +53,11 @@ def _entry_points():
 def single_thread():
     """Run the block with one BLAS/OpenMP thread (restored afterwards); best effort, never fails.
 
-    threadpoolctl (OpenBLAS, MKL, OpenMP) when it is installed, else the OpenBLAS entry points."""
+    threadpoolctl (OpenBLAS, MKL, OpenMP) when it is installed, else the OpenBLAS entry points.  Both act
+    only on libraries already loaded, so numpy's and scipy's BLAS are loaded first (scipy's otherwise comes
+    with the first ``scipy.linalg`` import inside the block and runs on every core)."""
+    import numpy  # noqa: F401
+    import scipy.linalg  # noqa: F401
     try:
         from threadpoolctl import threadpool_limits
     except ImportError:
