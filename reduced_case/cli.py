@@ -237,12 +237,11 @@ def write_mode_vtu(mesh, layout, path: Path, n_isolators=18, k_radial=7.3e6, c_r
     """Mode shapes of the coupled case (level-2 system, masters free, feet fixed) as point data
     ``mode_NN_<f>Hz`` (3-vectors, scaled to a largest component of 1).  ``case``: shells reduced
     with ``keep_basis`` (reduced here if not given)."""
-    import os
-    import tempfile
-
     import meshio
     import numpy as np
     import scipy.linalg as sla
+
+    from mbs.atomic import atomic_output
 
     from .reduction import expand
     from .substructure import Isolators, TwinLayerCase
@@ -269,14 +268,8 @@ def write_mode_vtu(mesh, layout, path: Path, n_isolators=18, k_radial=7.3e6, c_r
         f = np.sqrt(abs(w2[j])) / (2 * np.pi)
         point_data[f"mode_{j + 1:02d}_{f:.1f}Hz"] = nodes_all[:, :, j] / np.abs(nodes_all[:, :, j]).max()
     cells = [("tetra10" if v.shape[1] == 10 else "tetra", v) for v in mesh.volumes.values()]
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp.vtu")
-    os.close(fd)
-    try:
+    with atomic_output(path, ".tmp.vtu") as tmp:
         meshio.write(tmp, meshio.Mesh(mesh.nodes, cells, point_data=point_data), file_format="vtu")
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
     return path
 
 

@@ -369,8 +369,8 @@ def build_mesh(g: CaseGeometry, mesh_size: float, path: str | Path, order: int =
     ``bore_m1``.., ``seat_inner``, ``seat_outer``, ``bolt_holes``.  Written atomically.
     """
     import gmsh
-    import os
-    import tempfile
+
+    from mbs.atomic import atomic_output
 
     if not (mesh_size > 0):
         raise ConfigError(f"mesh_size: must be > 0 m, got {mesh_size!r}")
@@ -410,12 +410,6 @@ def build_mesh(g: CaseGeometry, mesh_size: float, path: str | Path, order: int =
         gmsh.model.mesh.generate(3)
         if order == 2:
             gmsh.model.mesh.setOrder(2)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp.msh")
-        os.close(fd)
-        try:
+        with atomic_output(path, ".tmp.msh") as tmp:
             gmsh.write(tmp)
-            os.replace(tmp, path)
-        finally:
-            if os.path.exists(tmp):
-                os.remove(tmp)
     return path
