@@ -26,14 +26,26 @@ def load_case(cfg: GearboxConfig):
         return None
     from reduced_case.superelement import CaseSuperelement
     if cfg.case.file:
-        from pathlib import Path
-        from .units import ConfigError
-        if not Path(cfg.case.file).is_file():
-            raise ConfigError(f"case.file: {cfg.case.file!r} does not exist")
-        return CaseSuperelement.load(cfg.case.file)
+        return check_case_masters(CaseSuperelement.load(cfg.case.file, "case.file"), cfg.case.file)
     from reduced_case import default_case
     return default_case(n_isolators=cfg.case.n_isolators, k_radial_N_m=cfg.case.isolator_stiffness,
                         c_radial_Ns_m=cfg.case.isolator_damping)
+
+
+#: the bore masters the gear train attaches to (carrier journals, encased planet pins)
+CASE_MASTERS = ("in", "out", "m1", "m2", "m3", "m4", "m5")
+
+
+def check_case_masters(case, path):
+    """``case`` if it carries the Y and Z DOFs of every master the train attaches to, else a ConfigError."""
+    from pathlib import Path
+    from .units import ConfigError
+    names = set(case.dof_names)
+    for m in CASE_MASTERS:
+        if f"{m}.Y" not in names or f"{m}.Z" not in names:
+            raise ConfigError(f"case.file: {Path(path).name} has no master {m!r} (DOFs {m}.Y, {m}.Z); the gear train "
+                              f"attaches to {', '.join(CASE_MASTERS)}")
+    return case
 
 
 def build_system(cfg: GearboxConfig, case=None, tol: float | None = None) -> LinearSystem:

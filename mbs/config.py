@@ -31,9 +31,11 @@ DEG = math.pi / 180.0
 
 @dataclass(frozen=True)
 class Operating:
-    input_torque: float = option(3183.0, "torque", 0.0, 1e8, "input torque on sun s1 [N·m] (paper: 3183)", lo_open=True)
+    input_torque: float = option(3183.0, "torque", 0.0, 1e8, "input torque on sun s1 [N·m] (paper: 3183)", lo_open=True,
+                                 plausible=(1.0, 1e6, "marine gearbox input torques"))
     input_speed: float = option(3000 * 2 * math.pi / 60, "angular_velocity", 0.0, 1e5,
-                                "input speed of sun s1 [rad/s] (paper: 3000 r/min)", lo_open=True)
+                                "input speed of sun s1 [rad/s] (paper: 3000 r/min)", lo_open=True,
+                                plausible=(1.0, 2000.0, "about 10 to 19000 r/min"))
     gravity: float = option(9.81, "acceleration", 0.0, 100.0, "gravitational acceleration, along −Y [m/s²]")
 
 
@@ -121,7 +123,8 @@ class MeshSettings:
     C_M: float = option(0.8, None, 0.1, 2.0, "ISO 6336-1 correction factor C_M [-]")
     C_R: float = option(1.0, None, 0.1, 2.0, "ISO 6336-1 gear blank factor C_R [-]")
     harmonics: int = option(5, None, 0, 20, "number of mesh-stiffness harmonics (paper: 5)", integer=True)
-    damping_ratio: float = option(0.07, None, 0.0, 1.0, "mesh damping ratio ζ, c = 2ζ√(k m_eq) (Kahraman 1994: 0.03–0.17) [-]")
+    damping_ratio: float = option(0.07, None, 0.0, 1.0, "mesh damping ratio ζ, c = 2ζ√(k m_eq) (Kahraman 1994: 0.03–0.17) [-]",
+                                  plausible=(0.01, 0.2, "measured gear meshes, Kahraman 1994: 0.03-0.17"))
     phasing: str = option("parker2004", None, doc="mesh phasing rule between planets", choices=("parker2004", "in_phase"))
 
 
@@ -154,8 +157,10 @@ class Case:
     model: str = option("reduced", None, doc="gearbox case: 'reduced' (Craig-Bampton twin-layer case) or 'rigid' (bores fixed)",
                         choices=("reduced", "rigid"))
     n_isolators: int = option(18, None, 3, 18, "number of cylindrical vibration isolators (paper: 3–18)", integer=True)
-    isolator_stiffness: float = option(7.3e6, "stiffness", 0.0, 1e12, "radial isolator stiffness [N/m] (paper 7.3e6)", lo_open=True)
-    isolator_damping: float = option(6.6e5, "damping", 0.0, 1e10, "radial isolator damping [N·s/m] (paper 6.6e5)")
+    isolator_stiffness: float = option(7.3e6, "stiffness", 0.0, 1e12, "radial isolator stiffness [N/m] (paper 7.3e6)", lo_open=True,
+                                       plausible=(1e5, 1e10, "rubber and wire-rope isolators; the paper sweeps 1e7-8e8"))
+    isolator_damping: float = option(6.6e5, "damping", 0.0, 1e10, "radial isolator damping [N·s/m] (paper 6.6e5)",
+                                     plausible=(1e2, 1e7, "elastomer isolators"))
     file: str = option("", None, doc="path of a reduced-case .npz to use instead of the default twin-layer case")
 
 
@@ -319,6 +324,11 @@ def _parse_bearings(table: dict) -> dict:
     return out
 
 
+def _type_name(v) -> str:
+    return {bool: "a boolean", int: "an integer", float: "a number", str: "a string", list: "a list"}.get(
+        type(v), type(v).__name__)
+
+
 def from_dict(table: dict) -> GearboxConfig:
     """Build a validated :class:`GearboxConfig` from a TOML-like dict (user values over defaults)."""
     if not isinstance(table, dict):
@@ -327,6 +337,11 @@ def from_dict(table: dict) -> GearboxConfig:
     unknown = sorted(set(table) - allowed)
     if unknown:
         raise ConfigError(f"{unknown[0]}: unknown section; allowed: {', '.join(sorted(allowed))}")
+    for name in (*_SECTIONS, "overrides", "bearing_coefficients", "lumped_stage"):
+        if name in table and not isinstance(table[name], dict):
+            raise ConfigError(f"{name}: expected a table [{name}], got {_type_name(table[name])} ({table[name]!r})")
+    if "title" in table and not isinstance(table["title"], str):
+        raise ConfigError(f"title: expected a string, got {_type_name(table['title'])}")
     if isinstance(table.get("solver"), dict) and "carrier_bearing_coupling" in table["solver"]:
         raise ConfigError("solver.carrier_bearing_coupling: moved to [coupling] carrier_bearing_coupling "
                           "('exact' or 'paper')")
@@ -370,13 +385,28 @@ def load(path: str | Path | None = None) -> GearboxConfig:
     return from_dict(_merge(base, user))
 
 
-def read_toml(path, field: str) -> dict:
-    """A TOML file as a dict; a missing file or bad TOML is a one-line ConfigError naming ``field``."""
+def read_text_file(path, field: str, what: str = "a TOML file") -> str:
+    """The text of a user file; missing, a directory, unreadable or not UTF-8 is a one-line ConfigError."""
     p = Path(path)
+    if p.is_dir():
+        raise ConfigError(f"{field}: {str(p)!r} is a directory; give {what}")
     if not p.is_file():
         raise ConfigError(f"{field}: file {str(p)!r} does not exist")
     try:
-        return tomllib.loads(p.read_text())
+        return p.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ConfigError(f"{field}: {p.name} is not UTF-8 text (byte 0x{e.object[e.start]:02x} at position "
+                          f"{e.start}); save it as UTF-8") from None
+    except OSError as e:
+        raise ConfigError(f"{field}: cannot read {str(p)!r} ({e.strerror or type(e).__name__})") from None
+
+
+def read_toml(path, field: str) -> dict:
+    """A TOML file as a dict; a missing file or bad TOML is a one-line ConfigError naming ``field``."""
+    p = Path(path)
+    text = read_text_file(p, field)
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise ConfigError(f"{field}: {p.name} is not valid TOML ({e})") from None
 

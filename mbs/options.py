@@ -13,11 +13,12 @@ import math
 import typing
 from typing import Any
 
-from .units import ConfigError, to_si
+from .units import SI_UNITS, ConfigError, PlausibilityWarning, to_si
 
 
 def option(default, kind: str | None = None, lo: float | None = None, hi: float | None = None,
-           doc: str = "", lo_open: bool = False, choices: tuple | None = None, integer: bool = False):
+           doc: str = "", lo_open: bool = False, choices: tuple | None = None, integer: bool = False,
+           plausible: tuple[float, float, str] | None = None):
     """Declare a config field.
 
     Parameters
@@ -27,8 +28,11 @@ def option(default, kind: str | None = None, lo: float | None = None, hi: float 
     lo, hi : allowed closed range (``lo_open`` makes the lower bound strict)
     choices : allowed values for string options
     integer : the value must be an integer
+    plausible : (lo, hi, why) SI range of physically plausible values; outside it (but inside the allowed
+        range) the value is accepted with a :class:`~mbs.units.PlausibilityWarning`
     """
-    meta = dict(kind=kind, lo=lo, hi=hi, doc=doc, lo_open=lo_open, choices=choices, integer=integer)
+    meta = dict(kind=kind, lo=lo, hi=hi, doc=doc, lo_open=lo_open, choices=choices, integer=integer,
+                plausible=plausible)
     if callable(default) and not isinstance(default, (int, float, str)):
         return dataclasses.field(default_factory=default, metadata=meta)
     if isinstance(default, (list, tuple)):
@@ -42,13 +46,20 @@ def _check_number(x: float, meta: dict, path: str) -> float:
             raise ConfigError(f"{path}: must be an integer, got {x}")
         x = int(x)
     lo, hi = meta.get("lo"), meta.get("hi")
-    rng = f"[{lo if lo is not None else '-inf'}, {hi if hi is not None else 'inf'}]"
+    unit = SI_UNITS.get(meta.get("kind") or "", "")
+    u = f" {unit}" if unit else ""
+    rng = f"[{f'{lo:g}' if lo is not None else '-inf'}, {f'{hi:g}' if hi is not None else 'inf'}]{u}"
     if meta.get("lo_open") and lo is not None:
         rng = "(" + rng[1:]
     if lo is not None and (x < lo or (meta.get("lo_open") and x <= lo)):
-        raise ConfigError(f"{path}: {x:g} is out of range, allowed {rng}")
+        raise ConfigError(f"{path}: {x:g}{u} is out of range, allowed {rng}")
     if hi is not None and x > hi:
-        raise ConfigError(f"{path}: {x:g} is out of range, allowed {rng}")
+        raise ConfigError(f"{path}: {x:g}{u} is out of range, allowed {rng}")
+    plaus = meta.get("plausible")
+    if plaus and not plaus[0] <= x <= plaus[1]:
+        import warnings
+        warnings.warn(f"{path} = {x:g}{u} is outside the plausible range [{plaus[0]:g}, {plaus[1]:g}]{u} "
+                      f"({plaus[2]}); accepted", PlausibilityWarning, stacklevel=2)
     return x
 
 

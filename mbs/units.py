@@ -17,6 +17,11 @@ class ConfigError(ValueError):
     """A bad user input.  The message is one line naming the field."""
 
 
+class PlausibilityWarning(UserWarning):
+    """An accepted input outside the physically plausible range.  The message is one line naming the
+    field, the value and the plausible range."""
+
+
 @lru_cache(maxsize=1)
 def _registry() -> pint.UnitRegistry:
     ureg = pint.UnitRegistry()

@@ -39,8 +39,11 @@ def _si(value, kind: str, field: str) -> float:
 def _read_toml(path: Path) -> dict:
     import tomllib
 
+    from mbs.config import read_text_file
+
+    text = read_text_file(path, "source")
     try:
-        return tomllib.loads(path.read_text())
+        return tomllib.loads(text)
     except Exception as e:
         raise ConfigError(f"{path.name}: not valid TOML ({e})") from None
 
@@ -121,6 +124,7 @@ def reduce_command(source: Path | None, out: Path, vtk: bool = False, mesh_size_
 
     from .case_file import DEFAULT_MESH, DEFAULT_MESH_SIZE, default_geometry, shells_for_mesh
     from .geometry import CaseGeometry, build_mesh
+    from .mesh_check import InvertedElements
     from .mesh_io import load_npz, read_mesh
     from .substructure import ALL_COUNTS, DEFAULT_CUTOFF_HZ, Isolators, Layout, check_counts
 
@@ -167,7 +171,8 @@ def reduce_command(source: Path | None, out: Path, vtk: bool = False, mesh_size_
             if source is None:
                 geometry = default_geometry()
             else:
-                geometry = CaseGeometry.from_toml_dict(d.get("geometry", d))
+                geometry = CaseGeometry.from_toml_dict(d.get("geometry", {k: v for k, v in d.items() if k not in
+                                                                     ("mesh_size", "cutoff", "isolator_counts")}))
                 mesh_size_m = mesh_size_m or (_si(d["mesh_size"], "length", "mesh_size") if "mesh_size" in d else None)
             if source is None and mesh_size_m is None and DEFAULT_MESH.exists():
                 mesh = load_npz(DEFAULT_MESH)
@@ -177,7 +182,12 @@ def reduce_command(source: Path | None, out: Path, vtk: bool = False, mesh_size_
                 with tempfile.TemporaryDirectory() as td:
                     msh = build_mesh(geometry, h, Path(td) / "case.msh",
                                      progress=lambda s: ui.update(tmesh, info=s))
-                    mesh = read_mesh(msh)
+                    try:
+                        mesh = read_mesh(msh)
+                    except InvertedElements as e:
+                        raise ConfigError(f"mesh_size (--mesh-size): {h:g} m gives {e.count} inverted Tet10 elements of {e.total} "
+                                          f"(non-positive Jacobian even with straight edges); try a size a few per "
+                                          f"cent away, e.g. {0.95 * h:.3g} or {1.05 * h:.3g} m") from None
                 ui.update(tmesh, completed=1, info=f"h = {h * 1000:.0f} mm: {mesh.n_nodes} nodes")
             layout = Layout.from_geometry(geometry)
             prov["geometry"] = geometry.to_dict()

@@ -154,6 +154,8 @@ class CaseGeometry:
     @classmethod
     def from_toml_dict(cls, d: dict) -> "CaseGeometry":
         """``[geometry]`` table: gear inputs under ``gears`` and any dimension, unit strings allowed."""
+        if not isinstance(d, dict) or not isinstance(d.get("gears", {}), dict):
+            raise ConfigError("geometry: expected a table [geometry] (with an optional [geometry.gears] table)")
         gears = {k: to_si(v, "length", f"geometry.gears.{k}") for k, v in (d.get("gears") or {}).items()}
         unknown = set(gears) - set(GEARS)
         if unknown:
@@ -163,7 +165,9 @@ class CaseGeometry:
             if k == "gears":
                 continue
             if k in ("n_pins", "feet_per_side"):
-                ov[k] = int(v)
+                if isinstance(v, bool) or not isinstance(v, int):
+                    raise ConfigError(f"geometry.{k}: expected an integer, got {v!r}")
+                ov[k] = v
             elif k == "isolator_phase":
                 ov[k] = to_si(v, "angle", f"geometry.{k}")
             elif k == "isolator_rows_x":

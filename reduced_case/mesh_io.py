@@ -106,11 +106,24 @@ def _atomic_savez(path: Path, arrays: dict) -> None:
 
 
 def load_npz(path) -> Mesh:
-    with np.load(path, allow_pickle=False) as d:
-        vols = {k[4:]: d[k].astype(np.int64) for k in d.files if k.startswith("vol:")}
-        surfs = {k[5:]: d[k].astype(np.int64) for k in d.files if k.startswith("surf:")}
-        nsets = {k[5:]: d[k].astype(np.int64) for k in d.files if k.startswith("nset:")}
-        return Mesh(d["nodes"].astype(float), vols, surfs, nsets)
+    """A mesh written by :meth:`Mesh.save_npz`; a broken or foreign file is a one-line ConfigError."""
+    from .mesh_check import check_arrays
+    from .npz import read_npz
+    name = Path(path).name
+    d = read_npz(path, "mesh", (), "a mesh .npz (arrays nodes, vol:inner, vol:outer, surf:...)")
+    if "nodes" not in d:
+        hint = ("it is a reduced-case file: give it as [case] file in a gearbox TOML" if "dof_names" in d
+                else f"it has {', '.join(list(d)[:6]) or 'no arrays'}")
+        raise ConfigError(f"mesh: {name} has no array 'nodes' ({hint})")
+    try:
+        vols = {k[4:]: d[k].astype(np.int64) for k in d if k.startswith("vol:")}
+        surfs = {k[5:]: d[k].astype(np.int64) for k in d if k.startswith("surf:")}
+        nsets = {k[5:]: d[k].astype(np.int64) for k in d if k.startswith("nset:")}
+        nodes = d["nodes"].astype(float)
+    except (TypeError, ValueError) as e:
+        raise ConfigError(f"mesh: {name}: an array is not numeric ({e})") from None
+    check_arrays(nodes, vols, name)
+    return Mesh(nodes, vols, surfs, nsets)
 
 
 _T10_FACES = np.array([[0, 1, 2, 4, 5, 6], [0, 1, 3, 4, 8, 7], [0, 2, 3, 6, 9, 7], [1, 2, 3, 5, 9, 8]])
@@ -141,7 +154,11 @@ def surfaces_from_node_sets(mesh: "Mesh") -> None:
 
 # ---------------------------------------------------------------------- meshio-based reading
 def _from_meshio(m, source: str) -> Mesh:
-    nodes = np.asarray(m.points, float)[:, :3]
+    from .mesh_check import InvertedElements, check_arrays, count_inverted
+    nodes = np.asarray(m.points, float)
+    if nodes.ndim != 2 or len(nodes) == 0:
+        raise ConfigError(f"mesh: {source} has no nodes")
+    nodes = nodes[:, :3]
     vols: dict[str, list] = {}
     surfs: dict[str, list] = {}
     nsets: dict[str, np.ndarray] = {}
@@ -162,10 +179,15 @@ def _from_meshio(m, source: str) -> Mesh:
         nsets[name] = np.asarray(ids, np.int64)
     volumes = {k: np.vstack(v).astype(np.int64) for k, v in vols.items()}
     if not volumes:
-        raise ConfigError(f"{source}: no named tetrahedron groups (need volumes {REQUIRED_VOLUMES})")
+        raise ConfigError(f"mesh: {source} has no named tetrahedron groups (need volumes {', '.join(REQUIRED_VOLUMES)})")
+    check_arrays(nodes, volumes, source)
     for k in volumes:
         volumes[k] = fe.check_orientation(nodes, volumes[k])
-        nodes, _ = fe.straighten_invalid(nodes, volumes[k])
+        nodes, n_straightened = fe.straighten_invalid(nodes, volumes[k])
+        if n_straightened:          # straight edges usually mend a coarse curved mesh; say so when they do not
+            n_bad = count_inverted(nodes, volumes[k])
+            if n_bad:
+                raise InvertedElements(source, n_bad, len(volumes[k]))
     mesh = Mesh(nodes, volumes, {k: np.vstack(v).astype(np.int64) for k, v in surfs.items()}, nsets)
     surfaces_from_node_sets(mesh)
     return mesh
@@ -173,20 +195,16 @@ def _from_meshio(m, source: str) -> Mesh:
 
 def read_mesh(path: str | os.PathLike) -> Mesh:
     """Read ``.npz`` (own format), ``.msh`` (gmsh) or ``.inp`` (Abaqus) with named groups."""
-    import meshio
+    from .mesh_check import check_mesh_path, meshio_read, scan_inp
 
-    path = Path(path)
-    if not path.exists():
-        raise ConfigError(f"mesh: file {str(path)!r} does not exist")
+    path = check_mesh_path(Path(path), (".npz", ".msh", ".inp", ".stl"))
     suf = path.suffix.lower()
     if suf == ".npz":
         return load_npz(path)
     if suf in (".msh", ".inp"):
-        try:
-            m = meshio.read(path)
-        except Exception as e:  # meshio raises many kinds
-            raise ConfigError(f"mesh: cannot read {path.name}: {str(e).splitlines()[0] if str(e) else type(e).__name__}") from None
-        return _from_meshio(m, path.name)
+        if suf == ".inp":
+            scan_inp(path)
+        return _from_meshio(meshio_read(path, "gmsh" if suf == ".msh" else "abaqus"), path.name)
     if suf == ".stl":
         raise ConfigError("mesh: an STL surface needs import_stl(inner=..., outer=...) (one watertight STL per body)")
     raise ConfigError(f"mesh: unknown file type {suf!r}; allowed .npz, .msh, .inp, .stl")

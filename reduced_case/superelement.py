@@ -128,15 +128,29 @@ class CaseSuperelement:
         return path
 
     @classmethod
-    def load(cls, path: str | os.PathLike) -> "CaseSuperelement":
-        with np.load(path, allow_pickle=False) as d:
-            return cls(
-                dof_names=tuple(str(s) for s in d["dof_names"]),
-                M=d["M"], K=d["K"], C=d["C"],
-                master_names=tuple(str(s) for s in d["master_names"]),
-                master_xyz=d["master_xyz"],
-                frequencies_Hz=d["frequencies_Hz"],
-                content_hash=str(d["content_hash"]),
-                provenance=json.loads(str(d["provenance"])),
-                **{k: d[k] for k in ("foundation_K", "foundation_C", "foundation_M") if k in d},
-            )
+    def load(cls, path: str | os.PathLike, field: str = "case file") -> "CaseSuperelement":
+        """Read a file written by :meth:`save`; any defect is a one-line ConfigError naming ``field``."""
+        from mbs.units import ConfigError
+
+        from .npz import check_matrix, read_npz
+        what = "a reduced-case file written by gearbox reduce"
+        name = Path(path).name
+        d = read_npz(path, field, ("dof_names", "M", "K", "C"), what)
+        if d["dof_names"].ndim != 1 or d["dof_names"].dtype.kind != "U" or not len(d["dof_names"]):
+            raise ConfigError(f"{field}: {name} array 'dof_names' is not a list of DOF names; give {what}")
+        n = len(d["dof_names"])
+        mats = {k: check_matrix(d[k], k, (n, n), field, name) for k in ("M", "K", "C")}
+        masters = tuple(str(s) for s in d.get("master_names", np.array([], str)))
+        xyz = d.get("master_xyz", np.zeros((len(masters), 3)))
+        if len(masters):
+            xyz = check_matrix(xyz, "master_xyz", (len(masters), 3), field, name)
+        found = {k: check_matrix(d[k], k, (3, n), field, name)
+                 for k in ("foundation_K", "foundation_C", "foundation_M") if k in d}
+        freqs = d.get("frequencies_Hz")
+        try:
+            prov = json.loads(str(d["provenance"])) if "provenance" in d else {}
+            return cls(dof_names=tuple(str(s) for s in d["dof_names"]), **mats, master_names=masters,
+                       master_xyz=np.asarray(xyz, float), frequencies_Hz=freqs,
+                       content_hash=str(d.get("content_hash", "")), provenance=prov, **found)
+        except (ValueError, TypeError) as e:     # json, unequal DOF names, incomplete foundation rows
+            raise ConfigError(f"{field}: {name}: {str(e).splitlines()[0]}") from None

@@ -148,10 +148,9 @@ def get_path(table: dict, path: str):
 
 # ---------------------------------------------------------------------------------------- parsing
 def load_spec(path: str | Path) -> SweepSpec:
+    from ..config import read_text_file
     p = Path(path)
-    if not p.is_file():
-        raise ConfigError(f"sweep: file {str(p)!r} does not exist")
-    return loads_spec(p.read_text(), base_dir=p.parent, source_path=str(p))
+    return loads_spec(read_text_file(p, "sweep", "a sweep TOML"), base_dir=p.parent, source_path=str(p))
 
 
 def loads_spec(text: str, base_dir: str | Path = ".", source_path: str = "") -> SweepSpec:
