@@ -20,6 +20,10 @@ from mbs.units import ConfigError, to_si
 
 
 def _progress_ui():
+    """Bars on a terminal; plain progress lines every few seconds in a log (mbs.progress)."""
+    from mbs.progress import PlainTasks, on_terminal
+    if not on_terminal():
+        return PlainTasks("reduce")
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     return Progress(TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.fields[info]}"),
