@@ -202,6 +202,8 @@ def reduce_command(source: Path | None, out: Path, vtk: bool = False, mesh_size_
             ui.update(tmesh, completed=1, info=f"{src.name}: {mesh.n_nodes} nodes")
             prov["source"] = src.name
         layout = layout.with_counts(isolator_counts)
+        from mbs.budget import check_reduction_memory
+        check_reduction_memory(mesh.n_nodes)
         order = ["assembly", "factorisation", "eigen solve", "static modes + projection"]
         tasks = {ph: ui.add_task(ph, total=2, info="") for ph in order}
         phase_of = {"assemble": "assembly", "factorise": "factorisation", "eigen": "eigen solve",
