@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import os
 from abc import ABC, abstractmethod
+from contextlib import contextmanager
 from typing import Callable, Iterable, Iterator
 
 from ..units import ConfigError
@@ -95,22 +96,36 @@ class DaskExecutor(Executor):
             pre = {k: v for k, v in dask.config.get("distributed.nanny.pre-spawn-environ", {}).items()
                    if k != "MALLOC_TRIM_THRESHOLD_"}
             dask.config.set({"distributed.nanny.pre-spawn-environ": {**pre, **env}})
-            self.cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                                        silence_logs=40, env=env)
+            with _sigint_ignored():    # the workers inherit it: Ctrl-C reaches this process only, no worker tracebacks
+                self.cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                                            silence_logs=40, env=env)
             self.client = Client(self.cluster)
             self.name = f"dask LocalCluster ({n} workers x 1 thread)"
         self.n_workers = max(1, len(self.client.scheduler_info().get("workers", {})))
 
     def map_unordered(self, fn, jobs):
+        """Submit jobs as workers free up (two per worker in flight): ``jobs`` may be a generator that
+        claims each case only when it is taken (several sweeps on one store share the cases)."""
         from distributed import as_completed
-        jobs = list(jobs)
+        it = iter(jobs)
         futs = {}
-        for job in jobs:
+
+        def submit_next() -> bool:
+            job = next(it, None)
+            if job is None:
+                return False
             f = self.client.submit(fn, job, key=f"gearbox-case-{job['key']}", pure=False)
             futs[f.key] = (f, job)
+            ac.add(f)
+            return True
+
+        ac = as_completed([])
         try:
-            for fut in as_completed([f for f, _ in futs.values()]):
-                job = futs[fut.key][1]
+            for _ in range(2 * self.n_workers):
+                if not submit_next():
+                    break
+            for fut in ac:
+                job = futs.pop(fut.key)[1]
                 try:
                     res = fut.result()
                 except Exception as e:  # worker died, task lost, unpicklable result ...
@@ -119,6 +134,7 @@ class DaskExecutor(Executor):
                     yield job, res, None
                 finally:
                     fut.release()
+                submit_next()
         finally:
             self.client.cancel([f for f, _ in futs.values()], force=True)
 
@@ -140,6 +156,22 @@ class DaskExecutor(Executor):
 
     def describe(self) -> str:
         return self.name
+
+
+@contextmanager
+def _sigint_ignored():
+    """SIGINT ignored while worker processes are spawned (an ignored signal stays ignored across exec, and
+    Python then installs no KeyboardInterrupt handler in the child)."""
+    import signal
+    try:
+        prev = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:          # not the main thread: leave it
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, prev)
 
 
 def check_scheduler(address: str):

@@ -28,10 +28,16 @@ class SweepReport:
     executor: str = ""
     figures: list = field(default_factory=list)
     case_times_s: list = field(default_factory=list)
+    left_to_others: dict = field(default_factory=dict)   # key -> pid@host of the live process computing it
 
     def line(self) -> str:
-        return (f"{self.n_cases} cases: {self.computed} computed ({self.failed_now} failed), {self.reused} reused from the store; "
+        text = (f"{self.n_cases} cases: {self.computed} computed ({self.failed_now} failed), {self.reused} reused from the store; "
                 f"store: {self.done} done, {self.failed} failed, {self.pending} pending; {self.elapsed_s:.1f} s on {self.executor}")
+        if self.left_to_others:
+            owners = sorted(set(self.left_to_others.values()))
+            text += (f"; {len(self.left_to_others)} case(s) left to the sweep running as {', '.join(owners)} "
+                     "(it writes the complete sweep.nc when it ends)")
+        return text
 
 
 def pending_cases(store: ResultStore, cases: list[Case], retry_failed: bool = False) -> list[Case]:
@@ -44,28 +50,54 @@ def pending_cases(store: ResultStore, cases: list[Case], retry_failed: bool = Fa
 
 
 class _Bar:
-    """rich progress bar over cases; silent (one line at the end) when stderr is not a terminal."""
+    """Progress over cases: a rich bar on a terminal, plain lines every few seconds in a log."""
 
     def __init__(self, total: int, enabled: bool, description: str = "cases"):
         self.prog = None
+        self.failed, self.done, self.total = 0, 0, total
         if enabled and total:
-            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
-            self.prog = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                                 TextColumn("failed {task.fields[failed]}"), TimeElapsedColumn(), TextColumn("ETA"),
-                                 TimeRemainingColumn(), transient=not sys.stderr.isatty(),
-                                 disable=not sys.stderr.isatty())
-            self.task = self.prog.add_task(description, total=total, failed=0)
-            self.prog.start()
-        self.failed = 0
+            from ..progress import Progress
+            self.prog = Progress(f"sweep {description}", total).__enter__()
+            self.prog.update(0, info=f"0/{total}, failed 0")
 
     def advance(self, failed: bool):
         self.failed += failed
+        self.done += 1
         if self.prog is not None:
-            self.prog.update(self.task, advance=1, failed=self.failed)
+            self.prog.update(self.done, info=f"{self.done}/{self.total}, failed {self.failed}")
 
-    def close(self):
+    def close(self, complete: bool):
+        """``complete``: every case was computed here or found done (or left to another live sweep)."""
         if self.prog is not None:
-            self.prog.stop()
+            if complete:
+                self.prog.update(self.total)
+            self.prog.__exit__(None, None, None)
+
+
+def _claimed_jobs(store: ResultStore, todo: list[Case], save: bool, rep: "SweepReport", claimed: set,
+                  retry_failed: bool = False):
+    """The jobs of ``todo`` this process may compute, each claimed when it is taken; cases that another
+    live process has claimed are left to it (and retried once at the end, in case it died)."""
+    skipped = []
+    since = time.time()
+    for c in todo:
+        why = store.claim(c.key, retry_failed, since)
+        if why is None:
+            claimed.add(c.key)
+            yield c.job(save)
+        elif why == "done":
+            rep.reused += 1
+        else:
+            skipped.append(c)
+    for c in skipped:
+        why = store.claim(c.key, retry_failed, since)
+        if why is None:
+            claimed.add(c.key)
+            yield c.job(save)
+        elif why == "done":
+            rep.reused += 1
+        else:
+            rep.left_to_others[c.key] = why
 
 
 def run_sweep(spec: SweepSpec, out, executor: Executor | None = None, progress: bool = False,
@@ -80,6 +112,7 @@ def run_sweep(spec: SweepSpec, out, executor: Executor | None = None, progress: 
     t0 = time.perf_counter()
     cases = generate_cases(spec)            # all validation happens before anything is written
     store = ResultStore(out)
+    store.remove_stale()
     manifest = store.write_manifest(spec, cases, dimensions(spec))
     todo = pending_cases(store, cases, retry_failed)
     rep = SweepReport(Path(out), len(cases), reused=len(cases) - len(todo))
@@ -88,13 +121,16 @@ def run_sweep(spec: SweepSpec, out, executor: Executor | None = None, progress: 
         executor = make_executor()
     rep.executor = executor.describe() if executor is not None else "-"
     bar = _Bar(len(todo), progress)
+    claimed: set = set()
     try:
         if todo:
             _prepare(executor, todo, progress)
-            jobs = [c.job(spec.save_results) for c in todo]
+            jobs = _claimed_jobs(store, todo, spec.save_results, rep, claimed, retry_failed)
             for job, result, exc in executor.map_unordered(run_case, jobs):
                 record, ds = result if exc is None else (failure_record(job, exc), None)
                 store.write(record, ds)
+                store.release(job["key"])
+                claimed.discard(job["key"])
                 rep.computed += 1
                 rep.failed_now += record["status"] != "done"
                 if record.get("elapsed_s") is not None:
@@ -103,7 +139,9 @@ def run_sweep(spec: SweepSpec, out, executor: Executor | None = None, progress: 
                 if on_record is not None:
                     on_record(record)
     finally:
-        bar.close()
+        for key in claimed:           # interrupted: give the unfinished cases back
+            store.release(key)
+        bar.close(complete=sys.exc_info()[0] is None)
         if own:
             executor.close()
         st = store.status(manifest)

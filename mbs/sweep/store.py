@@ -19,27 +19,15 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
+import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 
+from ..atomic import atomic_output, atomic_write_text, owner_alive, owner_tag, remove_stale
+
 STAGES = ("differential", "encased")
-
-
-def atomic_write_text(path: Path, text: str):
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
 
 
 def _jsonable(x):
@@ -55,10 +43,79 @@ def _jsonable(x):
     return x
 
 
+def _read_claim(p: Path) -> dict | None:
+    try:
+        return json.loads(p.read_text())
+    except (FileNotFoundError, json.JSONDecodeError, UnicodeDecodeError):
+        return None
+
+
+def _claim_alive(info: dict | None) -> bool:
+    return bool(info) and owner_alive(info.get("owner", ""), time.time() - info.get("since", 0.0))
+
+
 class ResultStore:
     def __init__(self, root: str | os.PathLike):
         self.root = Path(root)
         self.cases_dir = self.root / "cases"
+
+    def remove_stale(self) -> list[Path]:
+        """Delete the temporaries and case claims a killed run left in the store (their owner is gone)."""
+        removed = remove_stale(self.root, self.cases_dir, legacy=True)
+        if self.cases_dir.is_dir():
+            with self._locked():
+                for c in self.cases_dir.glob("*.claim"):
+                    if not _claim_alive(_read_claim(c)):
+                        c.unlink(missing_ok=True)
+                        removed.append(c)
+        return removed
+
+    # -- claims: several processes on one store compute each case once ----------------------
+    @contextmanager
+    def _locked(self):
+        """An exclusive lock on the store folder (flock; held only while claiming)."""
+        import fcntl
+        self.cases_dir.mkdir(parents=True, exist_ok=True)
+        fd = os.open(self.cases_dir, os.O_RDONLY)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX)
+            yield
+        finally:
+            fcntl.flock(fd, fcntl.LOCK_UN)
+            os.close(fd)
+
+    def claim_path(self, key: str) -> Path:
+        return self.cases_dir / f"{key}.claim"
+
+    def claim(self, key: str, retry_failed: bool = False, since: float = 0.0) -> str | None:
+        """Claim case ``key`` for this process: ``None`` when claimed, else why not (``"done"``: a record
+        exists — with ``retry_failed`` only a successful one or one written after ``since`` counts —, or the
+        ``pid@host`` of the live process computing it).  A claim of a dead process is taken over."""
+        with self._locked():
+            rec = self.read(key)
+            if rec is not None and (not retry_failed or rec.get("status") == "done"
+                                    or self.case_path(key).stat().st_mtime > since):
+                return "done"
+            info = _read_claim(self.claim_path(key))
+            if info and _claim_alive(info) and info.get("owner") != owner_tag():
+                return info["owner"]
+            atomic_write_text(self.claim_path(key), json.dumps({"owner": owner_tag(), "since": time.time()}))
+            return None
+
+    def release(self, key: str) -> None:
+        """Drop this process's claim of ``key`` (after its record is written, or when giving it up)."""
+        p = self.claim_path(key)
+        if (_read_claim(p) or {}).get("owner") == owner_tag():
+            p.unlink(missing_ok=True)
+
+    def claimed_by_others(self) -> dict[str, str]:
+        """``{key: owner}`` of the live claims of other processes."""
+        out = {}
+        for c in self.cases_dir.glob("*.claim") if self.cases_dir.is_dir() else ():
+            info = _read_claim(c)
+            if info and _claim_alive(info) and info.get("owner") != owner_tag():
+                out[c.stem] = info["owner"]
+        return out
 
     # -- cases ----------------------------------------------------------------------------
     def case_path(self, key: str) -> Path:
@@ -80,14 +137,8 @@ class ResultStore:
         """Write one finished case (its results.nc first, then the JSON that marks it done)."""
         self.cases_dir.mkdir(parents=True, exist_ok=True)
         if dataset is not None:
-            fd, tmp = tempfile.mkstemp(dir=self.cases_dir, suffix=".nc.tmp")
-            os.close(fd)
-            try:
+            with atomic_output(self.cases_dir / f"{record['key']}.nc", ".nc.tmp") as tmp:
                 dataset.to_netcdf(tmp, engine="h5netcdf")
-                os.replace(tmp, self.cases_dir / f"{record['key']}.nc")
-            finally:
-                if os.path.exists(tmp):
-                    os.remove(tmp)
         p = self.case_path(record["key"])
         atomic_write_text(p, json.dumps(record, indent=1))
         return p
@@ -218,14 +269,8 @@ class ResultStore:
         """Write sweep.nc and summary.json; returns the Dataset."""
         manifest = manifest or self.read_manifest()
         ds = self.combined(manifest)
-        fd, tmp = tempfile.mkstemp(dir=self.root, suffix=".nc.tmp")
-        os.close(fd)
-        try:
+        with atomic_output(self.root / "sweep.nc", ".nc.tmp") as tmp:
             ds.to_netcdf(tmp, engine="h5netcdf")
-            os.replace(tmp, self.root / "sweep.nc")
-        finally:
-            if os.path.exists(tmp):
-                os.remove(tmp)
         atomic_write_text(self.root / "summary.json", json.dumps(_jsonable(summary_curves(ds, self.status(manifest))), indent=1))
         return ds
 
