@@ -4,6 +4,11 @@ Cache key = SHA-256 of (mesh content hash, layout, cutoffs, material, code versi
 level-1 shells live in ``$MARINE_GEARBOX_CACHE`` (default ``~/.cache/marine-gearbox``) as
 ``shells-<hash16>.npz``.  Nothing is recomputed while the key is unchanged; a changed mesh,
 geometry or parameter gives a new key.
+
+The default case is installed with the package (``reduced_case/data/``): the coarse mesh and its
+shells under the same key, so a first run on a fresh machine needs no reduction.  A change of the
+key (mesh, layout, cutoff, ``CODE_VERSION``) makes the installed shells unused until they are
+written again with :func:`package_default_shells` (a test says so).
 """
 from __future__ import annotations
 
@@ -22,7 +27,8 @@ from .superelement import CaseSuperelement
 
 CODE_VERSION = "reduced_case-4"  # 4: margin-band modes converged to the superelement cutoff only; 3: foundation-force rows
 DEFAULT_MESH_SIZE = 0.08  # m, coarse committed default (Tet10)
-DEFAULT_MESH = Path(__file__).resolve().parents[1] / "meshes" / "twin_layer_coarse.npz"
+PACKAGE_DATA = Path(__file__).resolve().parent / "data"
+DEFAULT_MESH = PACKAGE_DATA / "twin_layer_coarse.npz"
 
 _memo: dict[str, TwinLayerCase] = {}
 
@@ -70,14 +76,17 @@ def shells_for_mesh(mesh: Mesh, layout: Layout, cutoff_Hz: float = DEFAULT_CUTOF
     if key in _memo and not keep_basis:
         return _memo[key]
     f = cache_dir(cache) / f"shells-{key[:16]}.npz"
-    if use_cache and f.exists() and not keep_basis:
-        try:
-            case = TwinLayerCase.load(f)
-            if case.content_hash == key:
-                _memo[key] = case
-                return case
-        except Exception:
-            pass  # unreadable cache entry: recompute and overwrite
+    if use_cache and not keep_basis:
+        for g in (f, PACKAGE_DATA / f.name):     # the user's cache, then the shells installed with the package
+            if not g.exists():
+                continue
+            try:
+                case = TwinLayerCase.load(g)
+                if case.content_hash == key:
+                    _memo[key] = case
+                    return case
+            except Exception:
+                pass  # unreadable cache entry: recompute and overwrite
     ckpt = str(f.with_suffix("")) + ".partial" if use_cache else None    # per-shell resume points
     case = TwinLayerCase.from_mesh(mesh, layout, cutoff_Hz, level1_factor, progress=progress, content_hash=key,
                                    provenance=provenance, keep_basis=keep_basis, checkpoint=ckpt)
@@ -120,3 +129,25 @@ def load_superelement(path) -> CaseSuperelement:
     if not path.exists():
         raise ConfigError(f"case file: {str(path)!r} does not exist")
     return CaseSuperelement.load(path)
+
+
+def package_default_shells() -> Path:
+    """Write the default case's shells into the package data (``reduced_case/data/shells-<key16>.npz``,
+    compressed), removing older ones; run after a change of the key (see the module docstring)."""
+    import numpy as np
+
+    from mbs.atomic import atomic_output
+    case = default_shells()
+    target = PACKAGE_DATA / f"shells-{case.content_hash[:16]}.npz"
+    tmp_plain = cache_dir() / f"shells-{case.content_hash[:16]}.npz"
+    if not tmp_plain.exists():
+        case.save(tmp_plain)
+    with np.load(tmp_plain, allow_pickle=False) as d:
+        arrays = {k: d[k] for k in d.files}
+    with atomic_output(target, ".tmp.npz") as tmp:
+        np.savez_compressed(tmp, **arrays)
+    for old in PACKAGE_DATA.glob("shells-*.npz"):
+        if old != target:
+            old.unlink()
+    return target
+

@@ -2,7 +2,7 @@
 
 Also runnable on its own::
 
-    python -m reduced_case.cli mesh --size 0.08 --out meshes/twin_layer_coarse.npz   # regenerate the default mesh
+    python -m reduced_case.cli mesh --size 0.08 --out reduced_case/data/twin_layer_coarse.npz   # regenerate the default mesh
     python -m reduced_case.cli mesh --size 0.012 --out /tmp/paper.npz               # paper-scale (~0.8 M nodes), not committed
     python -m reduced_case.cli reduce [GEOMETRY.toml | STL.toml | MESH.msh|.inp|.npz] --out DIR [--vtk] [--mesh-size 0.05] [--cutoff 2917]
 
