@@ -49,28 +49,14 @@ class CampbellResults:
         return d
 
     def plot(self, fmax_Hz: float | None = None, ax=None):
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-        if ax is None:
-            _, ax = plt.subplots(figsize=(8, 5.5), constrained_layout=True)
-        fmax = fmax_Hz or 1.2 * float(np.max(self.excitations_Hz["f1"]))
-        for k in range(self.frequencies_Hz.shape[1]):
-            f = self.frequencies_Hz[:, k]
-            if f.min() > fmax:
-                continue
-            ax.plot(self.speeds_rpm, f, ".-", color="0.3", lw=0.6, ms=3)
-        for name, f in self.excitations_Hz.items():
-            ax.plot(self.speeds_rpm, f, "--", lw=1.0, label=name)
-        for c in self.crossings:
-            if c["frequency_Hz"] <= fmax:
-                ax.plot(c["speed_rpm"], c["frequency_Hz"], "o", mfc="none", mec="r", ms=6)
-        ax.set_ylim(0, fmax)
-        ax.set_xlabel("input speed [r/min]")
-        ax.set_ylabel("frequency [Hz]")
-        ax.set_title("Campbell diagram (o: crossings)")
-        ax.legend(fontsize=7, ncol=3)
-        return ax
+        """Two panels: the mesh orders on a linear axis up to 1.2·f1, the rotation orders on a log axis;
+        lightly damped modes dark, heavily damped ones (ζ ≥ :data:`LIGHT_DAMPING`) faint; crossings with
+        lightly damped modes only, in the colour of their order."""
+        from .campbell_plot import campbell_figure
+        return campbell_figure(self, fmax_Hz, ax)
+
+
+LIGHT_DAMPING = 0.3     # modes damped more than this cannot build a resonance worth marking
 
 
 def run_campbell(cfg: GearboxConfig, speeds_rpm, n_modes: int = 40, theory: str | None = None,
@@ -102,10 +88,12 @@ def run_campbell(cfg: GearboxConfig, speeds_rpm, n_modes: int = 40, theory: str 
     F = np.array([f[:m] for f in F])
     Z = np.array([z[:m] for z in Z])
     exc = {k: np.array(v) for k, v in exc.items()}
-    return CampbellResults(speeds, F, Z, exc, find_crossings(speeds, F, exc))
+    return CampbellResults(speeds, F, Z, exc, find_crossings(speeds, F, exc, Z))
 
 
-def find_crossings(speeds, F, exc) -> list[dict]:
+def find_crossings(speeds, F, exc, Z=None) -> list[dict]:
+    """Where each natural frequency meets each excitation line (linear interpolation between speeds),
+    with the mode's damping ratio there when ``Z`` is given."""
     out = []
     for name, line in exc.items():
         d = F - line[:, None]
@@ -113,7 +101,10 @@ def find_crossings(speeds, F, exc) -> list[dict]:
             s = np.sign(d[:, k])
             for i in np.where(s[:-1] * s[1:] < 0)[0]:
                 a = d[i, k] / (d[i, k] - d[i + 1, k])
-                out.append({"order": name, "mode": int(k + 1),
-                            "speed_rpm": float(speeds[i] + a * (speeds[i + 1] - speeds[i])),
-                            "frequency_Hz": float(F[i, k] + a * (F[i + 1, k] - F[i, k]))})
+                c = {"order": name, "mode": int(k + 1),
+                     "speed_rpm": float(speeds[i] + a * (speeds[i + 1] - speeds[i])),
+                     "frequency_Hz": float(F[i, k] + a * (F[i + 1, k] - F[i, k]))}
+                if Z is not None:
+                    c["damping_ratio"] = float(Z[i, k] + a * (Z[i + 1, k] - Z[i, k]))
+                out.append(c)
     return sorted(out, key=lambda c: (c["speed_rpm"], c["frequency_Hz"]))

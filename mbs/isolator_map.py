@@ -43,15 +43,18 @@ class IsolatorMap:
         import matplotlib.pyplot as plt
         if ax is None:
             _, ax = plt.subplots(figsize=(8, 5.5), constrained_layout=True)
+        from .plot_style import colours, legend_outside, merged_marks
         x = self.values / (1e6 if self.parameter == "isolator_stiffness_N_m" else 1.0)
         fmax = fmax_Hz or 1.3 * self.excitations_Hz["f1"]
         for k in range(self.frequencies_Hz.shape[1]):
             f = self.frequencies_Hz[:, k]
-            if f.min() <= fmax:
-                ax.plot(x, f, ".-", color="0.35", lw=0.6, ms=3)
-        for name, f in self.excitations_Hz.items():
-            if f <= fmax:
-                ax.axhline(f, ls="--", lw=0.9, label=name, color=f"C{EXCITATIONS.index(name) % 10}")
+            if f.min() <= fmax:     # heavily damped modes (ζ ≥ 0.3) faint: they cannot build a resonance
+                damped = np.median(self.damping_ratios[:, k]) >= 0.3
+                ax.plot(x, f, ".-", color="0.8" if damped else "0.3", lw=0.5 if damped else 0.8, ms=2 if damped else 3)
+        groups = merged_marks(self.excitations_Hz, list(self.excitations_Hz), 0.0, fmax)
+        for (_, names, fs), c in zip(groups, colours(len(groups))):
+            for f in sorted(set(fs)):   # close lines (fr1, fm) share a colour and one legend entry
+                ax.axhline(f, ls="--", lw=1.0, color=c, label=" / ".join(names) if f == min(fs) else None)
         if self.parameter == "isolator_stiffness_N_m":
             ax.set_xscale("log")
             ax.set_xlabel("isolator stiffness [N/µm]")
@@ -62,8 +65,11 @@ class IsolatorMap:
         ax.set_yscale("log")
         ax.set_ylim(0.5, fmax)
         ax.set_ylabel("natural frequency [Hz]")
-        ax.set_title("isolator resonance map (red: the paper's knees at 30 and 200 N/µm)")
-        ax.legend(fontsize=7, ncol=4)
+        ax.set_title("isolator resonance map" + (" (red: the paper's knees at 30 and 200 N/µm)"
+                                                 if self.parameter == "isolator_stiffness_N_m" else "")
+                     + "; faint: modes with ζ ≥ 0.3", fontsize=10)
+        ax.grid(alpha=0.25, which="both")
+        legend_outside(ax)
         return ax
 
 

@@ -17,6 +17,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..plot_style import legend_outside  # noqa: E402
+
 _DISPLAY = {"stiffness": (1e-6, "N/µm"), "damping": (1e-3, "N·s/mm"), "length": (1e6, "µm"),
             "angular_velocity": (60 / (2 * np.pi), "r/min"), "torque": (1.0, "N·m")}
 _UNITS_KIND = {"N/m": "stiffness", "N*s/m": "damping", "m": "length", "rad/s": "angular_velocity", "N*m": "torque"}
@@ -91,7 +93,7 @@ def sweep_figures(ds, out_dir) -> list[Path]:
                     ax.set_xlabel(xlabel)
                     ax.set_ylabel(what)
                     if multi:
-                        ax.legend(fontsize=6)
+                        legend_outside(ax, fontsize=6)
                 paths.append(_save(fig, out / f"bearing_shafts{suffix}_vs_{tag}.png"))
             if enc:
                 fig, axs = plt.subplots(1, len(enc), figsize=(2.9 * len(enc), 3.2), constrained_layout=True, squeeze=False)
@@ -101,7 +103,7 @@ def sweep_figures(ds, out_dir) -> list[Path]:
                     ax.set_xlabel(xlabel, fontsize=8)
                 axs[0][0].set_ylabel(what)
                 if multi:
-                    axs[0][0].legend(fontsize=6)
+                    legend_outside(axs[0][-1], fontsize=6)
                 paths.append(_save(fig, out / f"bearing_planets_encased{suffix}_vs_{tag}.png"))
         # Figs 11 / 14: Bp and Bm
         fig, axs = plt.subplots(1, 2, figsize=(8.4, 3.4), constrained_layout=True)
@@ -112,7 +114,7 @@ def sweep_figures(ds, out_dir) -> list[Path]:
             ax.set_ylabel(f"LSC {name} [-]")
             ax.ticklabel_format(axis="y", useOffset=False)
             if multi:
-                ax.legend(fontsize=6)
+                legend_outside(ax, fontsize=6)
         paths.append(_save(fig, out / f"lsc_vs_{tag}.png"))
     if not _numeric_dims(ds) and ds["status"].size:  # a table of cases: bars per case
         fig, ax = plt.subplots(figsize=(7, 3.4), constrained_layout=True)
@@ -121,7 +123,7 @@ def sweep_figures(ds, out_dir) -> list[Path]:
             ax.plot(np.arange(flat.sizes["_c"]), flat.sel(bearing=b).values, "o-", label=b)
         ax.set_xlabel("case")
         ax.set_ylabel("RMS resultant force [N]")
-        ax.legend()
+        legend_outside(ax)
         paths.append(_save(fig, out / "bearing_shafts_by_case.png"))
     return paths
 
