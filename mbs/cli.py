@@ -6,22 +6,22 @@ range (exit code 2) and nothing is written to ``--out``.
 from __future__ import annotations
 
 import json
-import shutil
 import sys
-import tempfile
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Optional
 
 import typer
+from typer.core import TyperGroup
 
-from .api import UnstableSystem
-from .solvers.fourier import SingularSystemError
-from .solvers.periodic import NotConverged
+from .cli_io import check_out, one_line_usage_errors
+from .cli_io import fail as _fail
+from .cli_io import guard as _guard
+from .cli_io import staged_output as _staged_output
 from .units import ConfigError
 
 # help texts name config tables such as [stl] and [solver]: printed as written, not read as rich markup
 app = typer.Typer(add_completion=False, no_args_is_help=True, rich_markup_mode=None,
+                  cls=one_line_usage_errors(TyperGroup),
                   help="Dynamics of a compound planetary gear train in a marine twin-layer gearbox case.")
 
 @app.callback()
@@ -29,48 +29,16 @@ def _threads(threads: int = typer.Option(1, "--threads", envvar="GEARBOX_THREADS
                                           help="BLAS threads (the matrices are a few hundred DOFs: one thread is fastest "
                                                "and never oversubscribes a loaded machine)")):
     from threadpoolctl import threadpool_limits
-    threadpool_limits(max(1, threads))
+
+    from .cli_io import print_warnings
+    if threads < 1:
+        _fail(f"--threads: must be >= 1, got {threads}")
+    print_warnings()
+    threadpool_limits(threads)
 
 
 CONFIG = typer.Argument(None, help="gearbox TOML (default: the paper's gearbox, embedded)", show_default=False)
 OUT = typer.Option(Path("out"), "--out", "-o", help="output directory")
-
-
-def _fail(msg: str, code: int = 2):
-    typer.echo(f"error: {msg}", err=True)
-    raise typer.Exit(code)
-
-
-@contextmanager
-def _guard():
-    """Turn input errors into one-line messages (no traceback)."""
-    try:
-        yield
-    except (ConfigError, UnstableSystem, NotConverged, SingularSystemError) as e:
-        _fail(str(e).splitlines()[0])
-    except FileNotFoundError as e:
-        _fail(f"file not found: {e.filename}")
-    except KeyboardInterrupt:
-        _fail("interrupted; nothing was written", 130)
-
-
-@contextmanager
-def _staged_output(out: Path):
-    """Yield a temporary directory; move its files into ``out`` only if the block succeeds."""
-    out = Path(out)
-    parent = out.resolve().parent
-    parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=".gearbox-", dir=parent))
-    try:
-        yield tmp
-        out.mkdir(parents=True, exist_ok=True)
-        for f in tmp.iterdir():
-            target = out / f.name
-            if target.is_dir():
-                shutil.rmtree(target)
-            shutil.move(str(f), str(target))
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
 
 
 def _load(config: Optional[Path]):
@@ -84,11 +52,18 @@ def run(config: Optional[Path] = CONFIG, out: Path = OUT,
         figures: bool = typer.Option(True, help="write PNG figures")):
     """Steady-state dynamic response: bearing forces, mesh forces, LSC, spectra -> results.nc, summary.json, PNGs."""
     from . import api
+    from .budget import check_disk, check_memory
+    from .cli_parse import parse_choice
     from .progress import status
     with _guard():
+        check_out(out)
+        parse_choice(solver, "--solver", api.SOLVERS)
         cfg = _load(config)
+        check_memory(cfg, solver, 43, settle_auto=True)     # the train's DOFs: a lower bound before the build
+        check_disk(out, cfg)
         with status("building the coupled system"):
             system = api.build_system(cfg)
+        check_memory(cfg, solver, system.n, settle_auto=True)
         with status(f"solving ({solver})"):
             res = api.run(cfg, solver=solver, system=system)
         with _staged_output(out) as tmp, status("writing results"):
@@ -100,22 +75,32 @@ def run(config: Optional[Path] = CONFIG, out: Path = OUT,
 
 @app.command()
 def modes(config: Optional[Path] = CONFIG, out: Path = OUT,
-          count: int = typer.Option(30, help="modes to print")):
-    """Damped gyroscopic modal analysis -> modes.json (natural_frequencies_Hz ascending)."""
+          count: int = typer.Option(30, help="natural frequencies to print (and at most as many overdamped roots)"),
+          stability: bool = typer.Option(True, help="also the Floquet multipliers of the periodic families "
+                                         "(minutes on the reduced case)")):
+    """Damped gyroscopic modal analysis -> modes.json (natural_frequencies_Hz ascending; oscillatory modes and
+    overdamped roots listed apart)."""
     from . import api
+    from .cli_parse import Spec, parse_count
+    from .progress import status
     from .solvers.modal import run_modal
     from .solvers.periodic import stability_report
     with _guard():
+        check_out(out)
+        parse_count(count, Spec("--count", None, "", 1.0, 1, 10 ** 5, integer=True))
         cfg = _load(config)
-        system = api.build_system(cfg)
-        md = run_modal(system)
+        with status("building the coupled system"):
+            system = api.build_system(cfg)
+        with status("modal analysis"):
+            md = run_modal(system)
         data = md.to_json()
-        data["stability"] = stability_report(system) if cfg.lumped_stage is None else None
+        data["stability"] = None
+        if stability and cfg.lumped_stage is None:
+            with status("stability: Floquet multipliers of 3 periodic families"):
+                data["stability"] = stability_report(system)
         with _staged_output(out) as tmp:
             (tmp / "modes.json").write_text(json.dumps(data, indent=1))
-    for k in range(min(count, len(md.natural_frequencies_Hz))):
-        typer.echo(f"{k + 1:4d} {md.natural_frequencies_Hz[k]:12.3f} Hz  ζ={md.damping_ratios[k]:.4f}  "
-                   f"{', '.join(md.dominant_dofs(k))}")
+    typer.echo(_modes_text(md, count))
     for u in md.unstable:
         typer.echo(f"UNSTABLE mode {u['mode']}: Re λ = {u['eigenvalue_real_1_s']:.3g} 1/s at "
                    f"{u['frequency_Hz']:.2f} Hz ({', '.join(u['dominant_dofs'])})", err=True)
@@ -124,6 +109,24 @@ def modes(config: Optional[Path] = CONFIG, out: Path = OUT,
         typer.echo(f"stability: LTI max Re λ = {st['lti_max_real_1_s']:.3g} 1/s; Floquet max |μ| "
                    + ", ".join(f"{k} {v:.4f}" for k, v in st["floquet_max_abs"].items() if v is not None))
     typer.echo(f"wrote {out}/modes.json")
+
+
+def _modes_text(md, count: int) -> str:
+    """Natural frequencies of the oscillatory modes, then the overdamped roots apart (decay rates)."""
+    osc, od = md.oscillatory, md.overdamped
+    lines = [f"natural frequencies: {len(osc)} oscillatory modes (mode numbers as in modes.json)"]
+    for k in osc[:count]:
+        lines.append(f"{k + 1:4d} {md.natural_frequencies_Hz[k]:12.3f} Hz  ζ={md.damping_ratios[k]:.4f}  "
+                     f"{', '.join(md.dominant_dofs(k))}")
+    if len(osc) > count:
+        lines.append(f"     ... {len(osc) - count} more in modes.json")
+    if len(od):
+        lines.append(f"overdamped roots: {len(od)} real eigenvalues (no oscillation; decay rate −Re λ)")
+        for k in od[:count]:
+            lines.append(f"{k + 1:4d} {-md.eigenvalues[k].real:12.4g} 1/s  {', '.join(md.dominant_dofs(k))}")
+        if len(od) > count:
+            lines.append(f"     ... {len(od) - count} more in modes.json")
+    return "\n".join(lines)
 
 
 @app.command()
@@ -169,6 +172,7 @@ def check(config: Optional[Path] = CONFIG, out: Path = OUT):
     from . import api
     from .checks import run_checks, write_checks
     with _guard():
+        check_out(out)
         cfg = _load(config)
         system = api.build_system(cfg)
         checks = run_checks(system)
@@ -206,18 +210,6 @@ def _coupling_text(system, cfg) -> str:
     return "\n".join(lines)
 
 
-def _speed_list(text: str) -> list[float]:
-    """'500:3500:13' (start:stop:count) or '1000,2000,3000' in r/min."""
-    try:
-        if ":" in text:
-            a, b, n = text.split(":")
-            import numpy as np
-            return list(np.linspace(float(a), float(b), int(n)))
-        return [float(x) for x in text.split(",")]
-    except ValueError:
-        raise ConfigError(f"--speeds: cannot read {text!r}; write start:stop:count or a comma list in r/min") from None
-
-
 @app.command()
 def campbell(config: Optional[Path] = CONFIG, out: Path = OUT,
              speeds: str = typer.Option("300:3600:12", help="input speeds [r/min]: start:stop:count or a,b,c"),
@@ -225,18 +217,27 @@ def campbell(config: Optional[Path] = CONFIG, out: Path = OUT,
              theory: Optional[str] = typer.Option(None, help="journal-bearing theory for the sweep (default: config)")):
     """Campbell diagram: natural frequencies vs input speed (bearings recomputed) with mesh and rotation orders."""
     from .campbell import run_campbell
+    from .cli_parse import SPEEDS, Spec, parse_choice, parse_count, parse_values
     with _guard():
+        check_out(out)
+        speeds_rpm = parse_values(speeds, SPEEDS) / SPEEDS.factor
+        parse_count(modes_count, Spec("--modes", None, "", 1.0, 1, 2000, integer=True))
+        parse_choice(theory, "--theory", ("short", "finite"))
         cfg = _load(config)
-        if theory not in (None, "short", "finite"):
-            raise ConfigError("--theory: choose short or finite")
-        res = run_campbell(cfg, _speed_list(speeds), n_modes=modes_count, theory=theory, progress=True)
+        res = run_campbell(cfg, speeds_rpm, n_modes=modes_count, theory=theory, progress=True)
         with _staged_output(out) as tmp:
             res.to_json(tmp / "campbell.json")
             ax = res.plot()
             ax.figure.savefig(tmp / "campbell.png", dpi=110)
-    for c in res.crossings[:40]:
-        typer.echo(f"crossing: {c['order']:4s} with mode {c['mode']:3d} at {c['speed_rpm']:8.1f} r/min, {c['frequency_Hz']:9.2f} Hz")
-    typer.echo(f"wrote {out}/campbell.json and campbell.png ({len(res.crossings)} crossings)")
+    from .campbell import LIGHT_DAMPING
+    light = [c for c in res.crossings if c.get("damping_ratio", 0.0) < LIGHT_DAMPING]
+    for c in light[:40]:
+        typer.echo(f"crossing: {c['order']:4s} with mode {c['mode']:3d} at {c['speed_rpm']:8.1f} r/min, "
+                   f"{c['frequency_Hz']:9.2f} Hz, ζ = {c['damping_ratio']:.3f}")
+    if len(light) > 40:
+        typer.echo(f"... {len(light) - 40} more crossings with lightly damped modes in campbell.json")
+    typer.echo(f"wrote {out}/campbell.json and campbell.png ({len(light)} crossings with lightly damped modes, "
+               f"ζ < {LIGHT_DAMPING:g}; {len(res.crossings) - len(light)} more with heavily damped ones)")
 
 
 @app.command("isolator-map")
@@ -245,18 +246,15 @@ def isolator_map(config: Optional[Path] = CONFIG, out: Path = OUT,
                                                "or a comma list"),
                  counts: str = typer.Option("3:18:16", help="isolator counts start:stop:count or a comma list")):
     """Natural frequencies vs isolator stiffness (at the config's count) and count (at its stiffness)."""
-    import numpy as np
+    from .cli_parse import ISOLATOR_COUNTS, ISOLATOR_STIFFNESS, parse_values
     from .isolator_map import run_isolator_map
     with _guard():
+        check_out(out)
+        ks = parse_values(stiffness, ISOLATOR_STIFFNESS)
+        ns = parse_values(counts, ISOLATOR_COUNTS)
         cfg = _load(config)
         if cfg.case.model != "reduced":
             raise ConfigError("case.model: the isolator map needs the reduced twin-layer case (model = 'reduced')")
-        if ":" in stiffness:
-            a, b, n = stiffness.split(":")
-            ks = np.geomspace(float(a), float(b), int(n)) * 1e6
-        else:
-            ks = np.array([float(x) for x in stiffness.split(",")]) * 1e6
-        ns = np.array(_speed_list(counts)).round()
         maps = [run_isolator_map(cfg, "isolator_stiffness_N_m", ks, progress=True),
                 run_isolator_map(cfg, "n_isolators", ns, progress=True)]
         with _staged_output(out) as tmp:
@@ -264,25 +262,6 @@ def isolator_map(config: Optional[Path] = CONFIG, out: Path = OUT,
                 m.to_json(tmp / f"isolator_map_{name}.json")
                 m.plot().figure.savefig(tmp / f"isolator_map_{name}.png", dpi=110)
     typer.echo(f"wrote {out}/isolator_map_stiffness.json/.png and isolator_map_count.json/.png")
-
-
-@app.command()
-def reduce(source: Optional[Path] = typer.Argument(None, help="geometry TOML (or a TOML with an [stl] table "
-                                                   "for STL surfaces) or mesh file (.msh, .inp, .npz); default: the twin-layer case"),
-           out: Path = OUT, vtk: bool = typer.Option(False, help="write mode shapes as .vtu"),
-           mesh_size: Optional[str] = typer.Option(None, help="mesh size, e.g. '25 mm' or 0.025 (m)"),
-           cutoff: Optional[str] = typer.Option(None, help="superelement cutoff, e.g. '2917 Hz' (default 1.5 f1)"),
-           isolator_counts: Optional[str] = typer.Option(None, help="isolator counts the shells get candidate seats "
-                                                         "for, e.g. '3,6,9,12,15,18' (default 3..18)")):
-    """Mesh → FE matrices → Craig-Bampton reduced case file (reduced_case/)."""
-    with _guard():
-        from reduced_case.cli import reduce_command
-        from .units import to_si
-        size = to_si(mesh_size, "length", "--mesh-size") if mesh_size else None
-        if size is not None and size <= 0:
-            raise ConfigError("--mesh-size: must be > 0")
-        path = reduce_command(source, out, vtk=vtk, mesh_size_m=size, cutoff_Hz=cutoff, isolator_counts=isolator_counts)
-    typer.echo(f"wrote {path}")
 
 
 def _summary_text(s: dict) -> str:
@@ -308,6 +287,7 @@ def main():  # pragma: no cover
     app()
 
 
+from . import cli_reduce  # noqa: E402,F401  (registers gearbox reduce, cache)
 from . import cli_sweep  # noqa: E402,F401  (registers gearbox sweep)
 from . import cli_transient  # noqa: E402,F401  (registers gearbox transient, compare)
 

@@ -15,7 +15,10 @@ from typing import Optional
 
 import typer
 
-from .cli import _fail, _guard, app
+from .cli import app
+from .cli_io import check_out
+from .cli_io import fail as _fail
+from .cli_io import guard as _guard
 from .units import ConfigError
 
 
@@ -42,25 +45,63 @@ def sweep(target: Path = typer.Argument(..., help="sweep TOML (with --status: a 
             raise ConfigError(f"sweep: {str(target)!r} is a directory; give a sweep TOML (or use --status)")
         spec = load_spec(target)
         generate_cases(spec)  # validate everything before touching --out or starting a cluster
-        out = out or Path("out") / target.stem
+        out = check_out(out or Path("out") / target.stem, store=True, marker="manifest.json")
         check_options(serial=serial, scheduler=scheduler, n_workers=workers)
-        todo = pending_cases(ResultStore(out), generate_cases(spec), retry_failed)
+        _check_memory(spec, generate_cases(spec), 1 if serial else (workers or _cores()))
+        store = ResultStore(out)
+        store.remove_stale()
+        todo = pending_cases(store, generate_cases(spec), retry_failed)
+        others = store.claimed_by_others()
+        if others:
+            typer.echo(f"another sweep is running on {out} ({', '.join(sorted(set(others.values())))}, computing "
+                       f"{len(others)} case(s)): this one computes only the cases nobody has claimed, each once",
+                       err=True)
         executor = make_executor(serial=serial, scheduler=scheduler, n_workers=workers) if todo else None
         try:
             typer.echo(f"{len(todo)} case(s) to compute" + (f" on {executor.describe()}" if executor else "") + f" -> {out}",
                        err=True)
             rep = run_sweep(spec, out, executor=executor, progress=True, retry_failed=retry_failed, figures=figures)
         except KeyboardInterrupt:
+            _close_quietly(executor)
+            executor = None
             st = ResultStore(out).status()
             _fail(f"interrupted; {len(st['done']) + len(st['failed'])} finished case(s) kept in {out}, "
                   f"{len(st['pending'])} pending; run the same command again to resume", 130)
         finally:
-            if executor is not None:
-                executor.close()
+            _close_quietly(executor)
     typer.echo(rep.line())
     for f in ResultStore(out).status()["failed"][:10]:
         typer.echo(f"failed: {_values(f['values'])}: {f['error'].get('type', '')}: {f['error'].get('message', '')}")
     typer.echo(f"wrote {out}/sweep.nc, {out}/summary.json, {out}/cases/" + (f" and {len(rep.figures)} figures" if rep.figures else ""))
+
+
+def _cores() -> int:
+    from .sweep.executors import machine_cores
+    return machine_cores()
+
+
+def _check_memory(spec, cases, parallel: int) -> None:
+    """The longest window of the sweep, ``parallel`` cases at once, must fit (see mbs.budget)."""
+    from .budget import check_memory, samples
+    from .config import from_dict
+    if not cases:
+        return
+    longest = max(cases, key=lambda c: samples(from_dict(c.config)))
+    check_memory(from_dict(longest.config), spec.solver, 43, parallel=parallel, settle_auto=True,
+                 window_field=f"case {longest.index}: [solver] n_mesh_periods")
+
+
+def _close_quietly(executor) -> None:
+    """Shut the cluster down without the log noise and tracebacks of workers torn down mid-task."""
+    if executor is None:
+        return
+    import logging
+    for name in ("distributed", "tornado", "asyncio"):
+        logging.getLogger(name).setLevel(logging.CRITICAL)
+    try:
+        executor.close()
+    except (Exception, KeyboardInterrupt):  # noqa: BLE001  (closing after an interrupt: nothing left to save)
+        pass
 
 
 def _values(v: dict) -> str:

@@ -1,12 +1,19 @@
 """Atomic outputs: the usual permissions, owner-tagged temporaries, and what a killed run leaves is
 removed by the next one."""
 import os
+import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
 
+from typer.testing import CliRunner
+
 from mbs.atomic import atomic_output, atomic_write_text, owner_tag, remove_stale, staging_dir
+from mbs.cli import app
+
+ROOT = Path(__file__).resolve().parents[1]
+RIGID = '[case]\nmodel = "rigid"\n[bearings]\ntheory = "short"\n[solver]\nn_mesh_periods = 400\n'
 
 
 def _dead_pid() -> int:
@@ -55,3 +62,23 @@ def test_stale_temporaries_are_removed_live_ones_kept(tmp_path):
     assert remove_stale(tmp_path, legacy=True) == []        # legacy (a store): untagged .tmp files once old
     os.utime(users, (time.time() - 3600, time.time() - 3600))
     assert remove_stale(tmp_path, legacy=True) == [users]
+
+
+def test_kill_9_while_writing_leaves_only_what_the_next_run_removes(tmp_path):
+    """SIGKILL `gearbox run` while its staging folder exists; the next command on that --out removes it."""
+    (tmp_path / "c.toml").write_text(RIGID)
+    env = dict(os.environ, PYTHONPATH=str(ROOT), OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MPLBACKEND="Agg")
+    proc = subprocess.Popen([sys.executable, "-c", "from mbs.cli import app; app()", "run", "c.toml", "--out", "out"],
+                            cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    t0 = time.time()
+    staged = []
+    while not staged and proc.poll() is None and time.time() - t0 < 120:
+        staged = [d for d in tmp_path.glob(".gearbox-*") if (d / "summary.json").exists()]   # while writing
+        time.sleep(0.005)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert staged, "the run ended before its staging folder was seen"
+    assert staged[0].exists() and not (tmp_path / "out" / "summary.json").exists()
+    r = CliRunner().invoke(app, ["check", str(tmp_path / "c.toml"), "--out", str(tmp_path / "out")])
+    assert r.exit_code == 0, r.output
+    assert not list(tmp_path.glob(".gearbox-*")) and not list((tmp_path / "out").glob(".*"))

@@ -55,4 +55,4 @@ def test_campbell_cli(tmp_path):
     assert np.array(d["natural_frequencies_Hz"]).shape == (3, 20)
     assert (tmp_path / "o" / "campbell.png").stat().st_size > 10000
     r = CliRunner().invoke(app, ["campbell", str(tmp_path / "c.toml"), "--speeds", "0:3000:3", "--out", str(tmp_path / "p")])
-    assert r.exit_code == 2 and "speeds must be > 0" in r.output and not (tmp_path / "p").exists()
+    assert r.exit_code == 2 and "--speeds: 0 r/min is out of range, allowed (0," in r.output and not (tmp_path / "p").exists()

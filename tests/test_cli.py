@@ -67,6 +67,15 @@ def test_modes_json(tmp_path):
     f = np.array(m["natural_frequencies_Hz"])
     assert len(f) > 40 and np.all(np.diff(f) >= 0)
     assert m["unstable"] == []
+    # overdamped roots (real eigenvalues) apart from the natural frequencies, in the JSON and the listing
+    od = {r["mode"] for r in m["overdamped_roots"]}
+    assert od and od.isdisjoint(m["oscillatory_modes"]) and len(od) + len(m["oscillatory_modes"]) == len(f)
+    assert all(r["decay_rate_1_s"] > 0 for r in m["overdamped_roots"])
+    assert all(m["damped_frequencies_Hz"][k - 1] < 1e-6 * f[k - 1] for k in od)
+    listing = r.output.split("overdamped roots:")
+    assert len(listing) == 2 and f"{len(od)} real eigenvalues" in listing[1]
+    first_od = min(od)
+    assert f"\n{first_od:4d} " not in listing[0]          # not listed among the natural frequencies
 
 
 def test_info_lists_frequencies_and_rules(tmp_path):

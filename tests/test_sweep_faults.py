@@ -2,13 +2,16 @@
 (no worker tracebacks); a dead process's claims are taken over."""
 import json
 import os
+import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 from mbs.atomic import owner_tag
 from mbs.sweep import ResultStore, SerialExecutor, generate_cases, loads_spec, run_sweep
 
+ROOT = Path(__file__).resolve().parents[1]
 SWEEP = """
 [config]
 case.model = "rigid"
@@ -17,6 +20,43 @@ solver.n_mesh_periods = {periods}
 [parameters]
 "operating.input_torque" = {{ start = "1 kN*m", stop = "3 kN*m", num = {n} }}
 """
+
+
+def _env():
+    return dict(os.environ, PYTHONPATH=str(ROOT), OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MPLBACKEND="Agg",
+                GEARBOX_PROGRESS_INTERVAL="1")
+
+
+def _sweep(tmp_path, out, *extra, stderr=subprocess.PIPE):
+    return subprocess.Popen([sys.executable, "-c", "from mbs.cli import app; app()", "sweep", "s.toml", "--out", out,
+                             "--no-figures", *extra], cwd=tmp_path, env=_env(), stdout=subprocess.PIPE, stderr=stderr,
+                            text=True)
+
+
+def _records(out: Path) -> list[dict]:
+    return [json.loads(p.read_text()) for p in sorted((out / "cases").glob("*.json"))]
+
+
+def test_two_sweeps_on_one_store_compute_each_case_once(tmp_path):
+    n = 10
+    (tmp_path / "s.toml").write_text(SWEEP.format(periods=300, n=n))
+    a = _sweep(tmp_path, "out", "--serial")
+    t0 = time.time()
+    while not list((tmp_path / "out" / "cases").glob("*.json")) and a.poll() is None and time.time() - t0 < 120:
+        time.sleep(0.02)
+    b = _sweep(tmp_path, "out", "--serial")
+    _, err_b = b.communicate(timeout=300)
+    _, err_a = a.communicate(timeout=300)
+    assert a.returncode == 0 and b.returncode == 0, (err_a, err_b)
+    recs = _records(tmp_path / "out")
+    keys = {c.key for c in generate_cases(loads_spec(SWEEP.format(periods=300, n=n)))}
+    assert {r["key"] for r in recs} == keys and len(recs) == n          # every case once
+    workers = {r["worker"] for r in recs}
+    assert len(workers) == 2, "both processes computed cases"
+    assert "another sweep is running" in err_b and "computes only the cases nobody has claimed" in err_b
+    assert not list((tmp_path / "out" / "cases").glob("*.claim"))      # claims released
+    st = ResultStore(tmp_path / "out").status()
+    assert len(st["done"]) == n and not st["pending"]
 
 
 def test_claim_of_a_dead_process_is_taken_over(tmp_path):
@@ -34,3 +74,21 @@ def test_claim_of_a_dead_process_is_taken_over(tmp_path):
     assert rep.computed == 2 and set(rep.left_to_others) == {cases[1].key}
     assert "left to the sweep running as" in rep.line()
     assert not store.claim_path(cases[0].key).exists() and store.claim_path(cases[1].key).exists()
+
+
+def test_ctrl_c_in_a_dask_sweep_is_one_clean_line(tmp_path):
+    (tmp_path / "s.toml").write_text(SWEEP.format(periods=3000, n=8))
+    p = subprocess.Popen([sys.executable, "-c", "from mbs.cli import app; app()", "sweep", "s.toml", "--out", "out",
+                          "--no-figures", "--workers", "2"], cwd=tmp_path, env=_env(), stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True, start_new_session=True)
+    t0 = time.time()
+    while not list((tmp_path / "out" / "cases").glob("*.json")) and p.poll() is None and time.time() - t0 < 180:
+        time.sleep(0.05)
+    os.killpg(p.pid, signal.SIGINT)        # what a terminal's Ctrl-C does: the whole process group
+    out, err = p.communicate(timeout=120)
+    assert p.returncode == 130, (out, err)
+    assert "Traceback" not in err and "Traceback" not in out, err
+    errors = [ln for ln in err.splitlines() if ln.startswith("error:")]
+    assert len(errors) == 1 and errors[0].startswith("error: interrupted;") and "run the same command again" in errors[0]
+    assert not [ln for ln in err.splitlines() if "KeyboardInterrupt" in ln or "distributed" in ln.lower()], err
+    assert not list((tmp_path / "out" / "cases").glob("*.claim"))

@@ -43,6 +43,18 @@ class ModalResults:
                         "dominant_dofs": self.dominant_dofs(k)})
         return out
 
+    @property
+    def overdamped(self) -> np.ndarray:
+        """Indices of the real eigenvalues (ζ ≥ 1: decaying without oscillation, e.g. oil-film and
+        isolator-damper roots); they have a decay rate, not a natural frequency."""
+        lam = self.eigenvalues
+        return np.flatnonzero(np.abs(lam.imag) <= 1e-9 * np.maximum(1.0, np.abs(lam)))
+
+    @property
+    def oscillatory(self) -> np.ndarray:
+        """Indices of the complex eigenvalue pairs (the natural frequencies proper)."""
+        return np.setdiff1d(np.arange(len(self.eigenvalues)), self.overdamped)
+
     def dominant_dofs(self, k: int, count: int = 3) -> list[str]:
         amp = np.abs(self.shapes[:, k])
         return [self.dof_names[i] for i in np.argsort(amp)[::-1][:count]]
@@ -56,6 +68,9 @@ class ModalResults:
             "eigenvalues_imag_rad_s": self.eigenvalues.imag.tolist(),
             "dominant_dofs": [self.dominant_dofs(k) for k in range(len(self.eigenvalues))],
             "unstable": self.unstable,
+            "oscillatory_modes": (self.oscillatory + 1).tolist(),
+            "overdamped_roots": [{"mode": int(k + 1), "decay_rate_1_s": float(-self.eigenvalues[k].real),
+                                  "dominant_dofs": self.dominant_dofs(k)} for k in self.overdamped],
             "dof_names": list(self.dof_names),
         }
         if path is not None:
