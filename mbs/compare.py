@@ -1,155 +1,159 @@
-"""Transient vs Fourier on one config: compare.json, compare.md and overlay plots.
+"""Transient against the steady states of one config: compare.json, compare.md and overlay plots.
 
-Both solutions go through the one results path (:class:`mbs.results.Results`) on the SAME time
-grid (the transient's recording window; the Fourier solution is evaluated there), so bearing
-forces, LSC and spectra are computed identically and the spectral bins coincide.
+References: ``exact`` (the periodic steady state, :func:`mbs.solvers.periodic.run_periodic`: keeps
+ΔK·ΔX, so a settled transient must agree with it) and ``fourier`` (the paper's method, Eq. 27, which
+drops ΔK·ΔX).  Every solution goes through the one results path (:class:`mbs.results.Results`) on
+the SAME time grid (the transient's recording window; the steady states are evaluated there), so
+bearing forces, LSC and spectra are computed identically and the spectral bins coincide.
 
-``rel_diff = (transient − fourier) / |fourier|`` everywhere.
+``rel_diff = (transient − reference) / |reference|`` everywhere.  Each reference's block carries a
+verdict: the largest |rel_diff| over the bearings' RMS resultant and the stages' LSC B, against
+:data:`TOLERANCE`.
 """
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from .results import DIRECTIONS, Results
 
+REFERENCES = ("exact", "fourier")
+TOLERANCE = 0.01          # transient vs a steady state on RMS and LSC: "agree" within 1 %
+LABEL = {"exact": "exact", "fourier": "paper Fourier"}
+WHY = {"exact": "the transient has not settled or its step is too coarse",
+       "fourier": "the paper's approximation drops ΔK·ΔX"}
+
 
 def _rel(a: float, b: float) -> float:
     return float((a - b) / abs(b)) if b != 0 else (0.0 if a == 0 else float("inf"))
 
 
-def _pair(a: float, b: float) -> dict:
-    return {"transient": float(a), "fourier": float(b), "rel_diff": _rel(a, b)}
+def _pair(a: float, b: float, ref: str) -> dict:
+    return {"transient": float(a), ref: float(b), "rel_diff": _rel(a, b)}
 
 
-def compare_results(tr: Results, fo: Results, n_lines: int = 5) -> dict:
-    """The comparison table as a dict (see module docstring)."""
-    out = {"bearings": {}, "lsc": {}, "spectral_lines": {}, "time_window_s": [float(tr.t[0]), float(tr.t[-1])]}
-    for name in tr.bearing:
-        Ft, Ff = tr.bearing[name], fo.bearing[name]
-        row = {"rms_resultant_N": _pair(tr.rms_resultant(name), fo.rms_resultant(name))}
-        for k, d in enumerate(DIRECTIONS):
-            row[f"{d}_min_N"] = _pair(Ft[k].min(), Ff[k].min())
-            row[f"{d}_max_N"] = _pair(Ft[k].max(), Ff[k].max())
-        out["bearings"][name] = row
-    for st in sorted({k[0] for k in fo.lsc_periods}):
-        a, b = tr.lsc(st), fo.lsc(st)
-        row = {"B": _pair(a["B"], b["B"])}
-        for kind in ("external", "internal"):
-            if f"{kind}_range" in b:
-                row[f"{kind}_min"] = _pair(a[f"{kind}_range"][0], b[f"{kind}_range"][0])
-                row[f"{kind}_max"] = _pair(a[f"{kind}_range"][1], b[f"{kind}_range"][1])
-        out["lsc"][st] = row
-    for name in tr.bearing:
-        out["spectral_lines"][name] = {}
-        for d in DIRECTIONS:
-            f, at = tr.spectrum(name, d)
-            _, af = fo.spectrum(name, d)
-            lines = []
-            # with the paper's Eq. 5 law the carrier-journal lines of the Fourier solution sit at carrier-frame
-            # frequencies, physically at f ± fH: the largest transient line within fH of f is given too
-            fH = tr.response.system.frequencies_Hz.get("fH", 0.0)
-            df = f[1] - f[0] if len(f) > 1 else 0.0
-            for ln in fo.leading_lines(name, d, n_lines):
-                i = int(np.argmin(np.abs(f - ln["frequency_Hz"])))
-                near = np.abs(f - f[i]) <= fH + df
-                lines.append({"frequency_Hz": float(f[i]), **_pair(at[i], af[i]),
-                              "transient_within_fH": float(at[near].max())})
-            out["spectral_lines"][name][d] = lines
+def _spectral_lines(tr: Results, ref: Results, name: str, n_lines: int) -> dict:
+    out = {}
+    for d in DIRECTIONS:
+        f, at = tr.spectrum(name, d)
+        _, af = ref.spectrum(name, d)
+        lines = []
+        # with the paper's Eq. 5 law the carrier-journal lines of a steady state sit at carrier-frame
+        # frequencies, physically at f ± fH: the largest transient line within fH of f is given too
+        fH = tr.response.system.frequencies_Hz.get("fH", 0.0)
+        df = f[1] - f[0] if len(f) > 1 else 0.0
+        for ln in ref.leading_lines(name, d, n_lines):
+            i = int(np.argmin(np.abs(f - ln["frequency_Hz"])))
+            near = np.abs(f - f[i]) <= fH + df
+            lines.append({"frequency_Hz": float(f[i]), **_pair(at[i], af[i], ref.response.solver),
+                          "transient_within_fH": float(at[near].max())})
+        out[d] = lines
     return out
 
 
+def compare_results(tr: Results, ref: Results, n_lines: int = 5) -> dict:
+    """One reference's block: bearings, LSC, spectral lines (pairs keyed by the reference's solver name)
+    and the verdict."""
+    name_ref = ref.response.solver
+    out = {"bearings": {}, "lsc": {}, "spectral_lines": {}, "time_window_s": [float(tr.t[0]), float(tr.t[-1])]}
+    for name in tr.bearing:
+        Ft, Fr = tr.bearing[name], ref.bearing[name]
+        row = {"rms_resultant_N": _pair(tr.rms_resultant(name), ref.rms_resultant(name), name_ref)}
+        for k, d in enumerate(DIRECTIONS):
+            row[f"{d}_min_N"] = _pair(Ft[k].min(), Fr[k].min(), name_ref)
+            row[f"{d}_max_N"] = _pair(Ft[k].max(), Fr[k].max(), name_ref)
+        out["bearings"][name] = row
+    for st in sorted({k[0] for k in ref.lsc_periods}):
+        a, b = tr.lsc(st), ref.lsc(st)
+        row = {"B": _pair(a["B"], b["B"], name_ref)}
+        for kind in ("external", "internal"):
+            if f"{kind}_range" in b:
+                row[f"{kind}_min"] = _pair(a[f"{kind}_range"][0], b[f"{kind}_range"][0], name_ref)
+                row[f"{kind}_max"] = _pair(a[f"{kind}_range"][1], b[f"{kind}_range"][1], name_ref)
+        out["lsc"][st] = row
+    for name in tr.bearing:
+        out["spectral_lines"][name] = _spectral_lines(tr, ref, name, n_lines)
+    out["verdict"] = verdict(out, name_ref)
+    return out
+
+
+def verdict(block: dict, ref: str, tolerance: float = TOLERANCE) -> dict:
+    """The largest |rel_diff| on the bearings' RMS resultant and the stages' B, where, and the verdict."""
+    rows = [(f"{n} RMS", r["rms_resultant_N"]["rel_diff"]) for n, r in block["bearings"].items()]
+    rows += [(f"LSC {st} B", r["B"]["rel_diff"]) for st, r in block["lsc"].items()]
+    where, worst = max(rows, key=lambda x: abs(x[1])) if rows else ("-", 0.0)
+    agree = abs(worst) <= tolerance
+    text = (f"transient vs {LABEL.get(ref, ref)}: max |rel| on RMS and LSC {100 * abs(worst):.2f} % ({where}) — "
+            + (f"agree (tolerance {100 * tolerance:g} %)" if agree else
+               f"differ beyond {100 * tolerance:g} %: {WHY.get(ref, 'a different model')}"))
+    return {"max_abs_rel_diff": float(abs(worst)), "at": where, "tolerance": tolerance, "agree": bool(agree),
+            "text": text}
+
+
 def markdown_table(cmp: dict, meta: dict | None = None) -> str:
-    L = ["# Transient (Exudyn, inertial frame) vs Fourier (paper Eq. 27)", ""]
+    L = ["# Transient (Exudyn, inertial frame) vs the steady states", ""]
     if meta:
         L += [f"- {k}: {v}" for k, v in meta.items()] + [""]
-    L += ["## Bearing forces [N]", "", "| bearing | quantity | transient | Fourier | rel. diff |", "|---|---|---:|---:|---:|"]
-    for name, row in cmp["bearings"].items():
-        for q, v in row.items():
-            L.append(f"| {name} | {q} | {v['transient']:.1f} | {v['fourier']:.1f} | {100 * v['rel_diff']:+.2f} % |")
-    L += ["", "## Load sharing (Eq. 28–30)", "", "| stage | quantity | transient | Fourier | rel. diff |", "|---|---|---:|---:|---:|"]
-    for st, row in cmp["lsc"].items():
-        for q, v in row.items():
-            L.append(f"| {st} | {q} | {v['transient']:.4f} | {v['fourier']:.4f} | {100 * v['rel_diff']:+.2f} % |")
-    L += ["", "## Leading spectral lines (Fourier's, amplitude [N])", "",
-          "| bearing | dir | f [Hz] | transient | Fourier | rel. diff | transient within ±fH |",
-          "|---|---|---:|---:|---:|---:|---:|"]
-    for name, dd in cmp["spectral_lines"].items():
-        for d, lines in dd.items():
-            for ln in lines:
-                L.append(f"| {name} | {d} | {ln['frequency_Hz']:.2f} | {ln['transient']:.2f} | {ln['fourier']:.2f} | "
-                         f"{100 * ln['rel_diff']:+.1f} % | {ln.get('transient_within_fH', float('nan')):.2f} |")
-    return "\n".join(L) + "\n"
+    for ref, blk in cmp.items():
+        lab = LABEL.get(ref, ref)
+        L += [f"## vs {lab}", "", f"**{blk['verdict']['text']}**", "",
+              "### Bearing forces [N]", "", f"| bearing | quantity | transient | {lab} | rel. diff |", "|---|---|---:|---:|---:|"]
+        for name, row in blk["bearings"].items():
+            for q, v in row.items():
+                L.append(f"| {name} | {q} | {v['transient']:.1f} | {v[ref]:.1f} | {100 * v['rel_diff']:+.2f} % |")
+        L += ["", "### Load sharing (Eq. 28–30)", "", f"| stage | quantity | transient | {lab} | rel. diff |",
+              "|---|---|---:|---:|---:|"]
+        for st, row in blk["lsc"].items():
+            for q, v in row.items():
+                L.append(f"| {st} | {q} | {v['transient']:.4f} | {v[ref]:.4f} | {100 * v['rel_diff']:+.2f} % |")
+        L += ["", f"### Leading spectral lines ({lab}'s, amplitude [N])", "",
+              f"| bearing | dir | f [Hz] | transient | {lab} | rel. diff | transient within ±fH |",
+              "|---|---|---:|---:|---:|---:|---:|"]
+        for name, dd in blk["spectral_lines"].items():
+            for d, lines in dd.items():
+                for ln in lines:
+                    L.append(f"| {name} | {d} | {ln['frequency_Hz']:.2f} | {ln['transient']:.2f} | {ln[ref]:.2f} | "
+                             f"{100 * ln['rel_diff']:+.1f} % | {ln.get('transient_within_fH', float('nan')):.2f} |")
+        L.append("")
+    return "\n".join(L)
 
 
-def overlay_figures(tr: Results, fo: Results, out_dir, names=None, t_span_s: float = 0.01) -> list[Path]:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    out = Path(out_dir)
-    paths = []
-    names = names or [n for n in ("output", "input", "planet_diff_1", "planet_enc_1") if n in tr.bearing]
-    for name in names:
-        fig, axs = plt.subplots(3, 1, figsize=(7.5, 8), constrained_layout=True)
-        t = tr.t
-        sel = t <= t[0] + t_span_s
-        for k, d in enumerate(DIRECTIONS):
-            axs[0].plot((t[sel] - t[0]) * 1e3, tr.bearing[name][k][sel], lw=0.9, label=f"{d} transient")
-            axs[0].plot((t[sel] - t[0]) * 1e3, fo.bearing[name][k][sel], "--", lw=0.9, label=f"{d} Fourier")
-        axs[0].set_xlabel("time in window [ms]")
-        axs[0].set_ylabel("force [N]")
-        axs[0].legend(fontsize=7, ncol=2)
-        axs[0].set_title(f"bearing {name}: transient vs Fourier")
-        fmax = 1.5 * max(tr.response.system.frequencies_Hz.get("f1", 1.0), 1.0) * 1.2
-        for ax, d in zip(axs[1:], DIRECTIONS):
-            for res, lab, ls in ((tr, "transient", "-"), (fo, "Fourier", "--")):
-                f, a = res.spectrum(name, d)
-                m = f <= fmax
-                ax.semilogy(f[m], np.maximum(a[m], 1e-3), ls, lw=0.7, label=lab)
-            ax.set_xlabel("frequency [Hz]")
-            ax.set_ylabel(f"amplitude {d} [N]")
-            ax.legend(fontsize=7)
-        p = out / f"compare_bearing_{name}.png"
-        fig.savefig(p, dpi=110)
-        plt.close(fig)
-        paths.append(p)
-    for st in sorted({k[0] for k in fo.lsc_periods}):
-        fig, axs = plt.subplots(1, 2, figsize=(9, 3.5), constrained_layout=True, sharey=True)
-        for ax, kind in zip(axs, ("external", "internal")):
-            for res, ls in ((tr, "-"), (fo, "--")):
-                b = res.lsc_periods.get((st, kind))
-                if b is None:
-                    continue
-                for i, row in enumerate(b, 1):
-                    ax.plot(np.arange(1, len(row) + 1), row, ls, lw=0.7,
-                            label=f"p{i} {'transient' if res is tr else 'Fourier'}")
-            ax.set_title(f"{st}, {kind}")
-            ax.set_xlabel("mesh period k")
-        axs[0].set_ylabel("b_i(k)")
-        axs[1].legend(fontsize=6, ncol=2)
-        p = out / f"compare_lsc_{st}.png"
-        fig.savefig(p, dpi=110)
-        plt.close(fig)
-        paths.append(p)
-    return paths
+def run_compare(cfg, system=None, options=None, progress=None, against=REFERENCES, status=None):
+    """(transient Results, {reference: Results}, {reference: block}) for one config.
 
+    ``status(message)`` -> context manager around the steady-state solves (progress display)."""
+    from contextlib import nullcontext
 
-def run_compare(cfg, system=None, options=None, progress=None):
-    """(transient Results, Fourier Results, comparison dict) for one config."""
     from . import api
     from .solvers.fourier import run_fourier
+    from .solvers.periodic import run_periodic
     from .solvers.transient import options_from_config, run_transient, transient_results
+    status = status or (lambda msg: nullcontext())
     system = system or api.build_system(cfg)
     opts = options or options_from_config(cfg)
+    exact = None
+    if "exact" in against or opts.initial == "exact":
+        with status("exact periodic steady state"):
+            exact = run_periodic(system)
+        if opts.initial == "exact" and opts.initial_lines is None:
+            opts = replace(opts, initial_lines=exact.lines)      # one exact solve serves both
     resp = run_transient(system, opts, progress=progress)
     tr = transient_results(resp, cfg.as_dict())
-    fo = Results.from_response(run_fourier(system, t=resp.t), cfg.as_dict())
-    return tr, fo, compare_results(tr, fo)
+    refs = {}
+    for ref in against:
+        if ref == "exact":
+            refs[ref] = Results.from_response(replace(exact, t=resp.t, _phasors=None), cfg.as_dict())
+        else:
+            with status("Fourier steady state (paper Eq. 27)"):
+                refs[ref] = Results.from_response(run_fourier(system, t=resp.t), cfg.as_dict())
+    return tr, refs, {ref: compare_results(tr, res) for ref, res in refs.items()}
 
 
-def write_compare(tr: Results, fo: Results, cmp: dict, out_dir, figures: bool = True) -> Path:
+def write_compare(tr: Results, refs: dict, cmp: dict, out_dir, figures: bool = True) -> Path:
+    from .compare_plots import overlay_figures
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     m = tr.response.meta
@@ -162,5 +166,5 @@ def write_compare(tr: Results, fo: Results, cmp: dict, out_dir, figures: bool = 
     (out / "compare.json").write_text(json.dumps(doc, indent=1))
     (out / "compare.md").write_text(markdown_table(cmp, meta))
     if figures:
-        overlay_figures(tr, fo, out)
+        overlay_figures(tr, refs, out)
     return out

@@ -267,6 +267,8 @@ class Results:
         out["spectral_lines"] = {name: {d: self.leading_lines(name, d) for d in DIRECTIONS}
                                  for name in self.bearing}
         out["solver_info"] = {k: v for k, v in self.response.meta.items() if k != "line_frequencies_Hz"}
+        if "settled" in self.response.meta:       # a transient: whether the window starts in the steady state
+            out["settled"] = bool(self.response.meta["settled"])
         return out
 
     def to_dataset(self):

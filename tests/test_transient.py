@@ -163,9 +163,13 @@ def test_cli_transient_and_compare(tmp_path):
     r = runner.invoke(app, ["compare", str(cfgfile), "--out", str(out2), "--settle", "0.01"])
     assert r.exit_code == 0, r.output
     cmp = json.loads((out2 / "compare.json").read_text())
-    row = cmp["bearings"]["planet_1"]["rms_resultant_N"]
-    assert set(row) == {"transient", "fourier", "rel_diff"} and abs(row["rel_diff"]) < 1e-2
-    assert "B" in cmp["lsc"]["stage"] and cmp["spectral_lines"]["planet_1"]["Z"]
+    for ref in ("exact", "fourier"):                      # a block per reference, each with its verdict
+        row = cmp[ref]["bearings"]["planet_1"]["rms_resultant_N"]
+        assert set(row) == {"transient", ref, "rel_diff"} and abs(row["rel_diff"]) < 1e-2
+        assert "B" in cmp[ref]["lsc"]["stage"] and cmp[ref]["spectral_lines"]["planet_1"]["Z"]
+        v = cmp[ref]["verdict"]
+        assert v["agree"] == (v["max_abs_rel_diff"] <= v["tolerance"]) and v["text"] in r.output
+    assert "transient vs exact: max |rel| on RMS and LSC" in r.output
     assert (out2 / "compare.md").read_text().startswith("# Transient")
     assert list(out2.glob("compare_*.png"))
     bad = runner.invoke(app, ["transient", str(cfgfile), "--out", str(tmp_path / "x"), "--initial", "cold"])
