@@ -30,7 +30,7 @@ def _bearing_overlay(tr, refs: dict, name: str, t_span_s: float):
                         label=f"{d} {_LABEL.get(key, key)}")
     axs[0].set_xlabel("time from the window's start [ms]")
     axs[0].set_ylabel("dynamic force (mean removed) [N]" if dynamic else "force [N]")
-    axs[0].set_title(f"bearing {name}: transient vs {', '.join(_LABEL.get(r, r) for r in refs)}; "
+    axs[0].set_title(f"bearing {name}: transient vs {', '.join(_LABEL.get(r, r) for r in refs)}\n"
                      f"{window_note(t, t_span_s)}", fontsize=9)
     axs[0].grid(alpha=0.25)
     legend_outside(axs[0])

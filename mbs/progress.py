@@ -75,7 +75,7 @@ class Progress:
     def __init__(self, description: str, total: float = 1.0, unit: str = ""):
         self.description, self.total, self.unit = description, float(total), unit
         self.completed, self.phase, self.info = 0.0, "", ""
-        self.t0 = time.perf_counter()
+        self.t0 = None              # set by the first update: a job may be entered well before it starts
         self._last = -1e9
         self._bar = None
         if on_terminal():
@@ -89,20 +89,22 @@ class Progress:
             self._bar.start()
         return self
 
+    def _elapsed(self) -> float:
+        return time.perf_counter() - self.t0 if self.t0 is not None else 0.0
+
     def __exit__(self, *exc):
         if self._bar is not None:
             self._bar.stop()
         elif exc[0] is None and self.fraction() >= 1.0:
-            _say(f"{self.description}: done in {duration(time.perf_counter() - self.t0)}")
+            _say(f"{self.description}: done in {duration(self._elapsed())}")
         else:
-            _say(f"{self.description}: stopped at {100 * self.fraction():.0f} % after "
-                 f"{duration(time.perf_counter() - self.t0)}")
+            _say(f"{self.description}: stopped at {100 * self.fraction():.0f} % after {duration(self._elapsed())}")
 
     def fraction(self) -> float:
         return min(1.0, self.completed / self.total) if self.total > 0 else 0.0
 
     def line(self) -> str:
-        el = time.perf_counter() - self.t0
+        el = self._elapsed()
         f = self.fraction()
         eta = f"ETA {duration(el * (1 - f) / f)}" if f > 0 else "ETA -"
         what = " ".join(x for x in (self.phase, f"{100 * f:.0f} %") if x)
@@ -110,6 +112,8 @@ class Progress:
 
     def update(self, completed: float | None = None, total: float | None = None, phase: str | None = None,
                info: str | None = None, advance: float = 0.0):
+        if self.t0 is None:
+            self.t0 = time.perf_counter()
         if total is not None:
             self.total = float(total)
         if completed is not None:
