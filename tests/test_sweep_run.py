@@ -120,7 +120,8 @@ def test_killed_process_resumes(reference, tmp_path):
     out = tmp_path / "k"
     sweep_file = tmp_path / "s.toml"
     sweep_file.write_text(SWEEP)
-    env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
+    # the process must run this tree, not whatever `mbs` is installed (an editable install of another checkout)
+    env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", PYTHONPATH=str(Path(__file__).resolve().parents[1]))
     proc = subprocess.Popen([sys.executable, "-c", "from mbs.cli import app; app()", "sweep", str(sweep_file),
                              "--out", str(out), "--serial", "--no-figures"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env, cwd=tmp_path)
