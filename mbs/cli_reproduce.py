@@ -30,12 +30,12 @@ def reproduce(out: Path = typer.Option(Path("out/reproduction"), "--out", "-o", 
     """The paper's claims against ours -> reproduction.json, reproduction.md and figures, each claim with a verdict
     (reproduced / partly / not reproduced) and its measured cause."""
     from .reproduce import run_reproduction
+    from .cli_io import check_out
     from .sweep.executors import check_options, make_executor
     with _guard():
         if solver not in SOLVER_SETS:
             raise ConfigError(f"--solver: {solver!r}; choose fourier, exact or both")
-        if out.exists() and not out.is_dir():
-            raise ConfigError(f"--out: {str(out)!r} is a file, not a directory")
+        out = check_out(out)
         check_options(serial=serial, scheduler=scheduler)
         ex = make_executor(serial=serial, scheduler=scheduler)
         try:

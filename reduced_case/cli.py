@@ -2,7 +2,7 @@
 
 Also runnable on its own::
 
-    python -m reduced_case.cli mesh --size 0.08 --out meshes/twin_layer_coarse.npz   # regenerate the default mesh
+    python -m reduced_case.cli mesh --size 0.08 --out reduced_case/data/twin_layer_coarse.npz   # regenerate the default mesh
     python -m reduced_case.cli mesh --size 0.012 --out /tmp/paper.npz               # paper-scale (~0.8 M nodes), not committed
     python -m reduced_case.cli reduce [GEOMETRY.toml | STL.toml | MESH.msh|.inp|.npz] --out DIR [--vtk] [--mesh-size 0.05] [--cutoff 2917]
 
@@ -20,6 +20,10 @@ from mbs.units import ConfigError, to_si
 
 
 def _progress_ui():
+    """Bars on a terminal; plain progress lines every few seconds in a log (mbs.progress)."""
+    from mbs.progress import PlainTasks, on_terminal
+    if not on_terminal():
+        return PlainTasks("reduce")
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     return Progress(TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.fields[info]}"),
@@ -39,8 +43,11 @@ def _si(value, kind: str, field: str) -> float:
 def _read_toml(path: Path) -> dict:
     import tomllib
 
+    from mbs.config import read_text_file
+
+    text = read_text_file(path, "source")
     try:
-        return tomllib.loads(path.read_text())
+        return tomllib.loads(text)
     except Exception as e:
         raise ConfigError(f"{path.name}: not valid TOML ({e})") from None
 
@@ -121,6 +128,7 @@ def reduce_command(source: Path | None, out: Path, vtk: bool = False, mesh_size_
 
     from .case_file import DEFAULT_MESH, DEFAULT_MESH_SIZE, default_geometry, shells_for_mesh
     from .geometry import CaseGeometry, build_mesh
+    from .mesh_check import InvertedElements
     from .mesh_io import load_npz, read_mesh
     from .substructure import ALL_COUNTS, DEFAULT_CUTOFF_HZ, Isolators, Layout, check_counts
 
@@ -167,7 +175,8 @@ def reduce_command(source: Path | None, out: Path, vtk: bool = False, mesh_size_
             if source is None:
                 geometry = default_geometry()
             else:
-                geometry = CaseGeometry.from_toml_dict(d.get("geometry", d))
+                geometry = CaseGeometry.from_toml_dict(d.get("geometry", {k: v for k, v in d.items() if k not in
+                                                                     ("mesh_size", "cutoff", "isolator_counts")}))
                 mesh_size_m = mesh_size_m or (_si(d["mesh_size"], "length", "mesh_size") if "mesh_size" in d else None)
             if source is None and mesh_size_m is None and DEFAULT_MESH.exists():
                 mesh = load_npz(DEFAULT_MESH)
@@ -177,7 +186,12 @@ def reduce_command(source: Path | None, out: Path, vtk: bool = False, mesh_size_
                 with tempfile.TemporaryDirectory() as td:
                     msh = build_mesh(geometry, h, Path(td) / "case.msh",
                                      progress=lambda s: ui.update(tmesh, info=s))
-                    mesh = read_mesh(msh)
+                    try:
+                        mesh = read_mesh(msh)
+                    except InvertedElements as e:
+                        raise ConfigError(f"mesh_size (--mesh-size): {h:g} m gives {e.count} inverted Tet10 elements of {e.total} "
+                                          f"(non-positive Jacobian even with straight edges); try a size a few per "
+                                          f"cent away, e.g. {0.95 * h:.3g} or {1.05 * h:.3g} m") from None
                 ui.update(tmesh, completed=1, info=f"h = {h * 1000:.0f} mm: {mesh.n_nodes} nodes")
             layout = Layout.from_geometry(geometry)
             prov["geometry"] = geometry.to_dict()
@@ -188,6 +202,8 @@ def reduce_command(source: Path | None, out: Path, vtk: bool = False, mesh_size_
             ui.update(tmesh, completed=1, info=f"{src.name}: {mesh.n_nodes} nodes")
             prov["source"] = src.name
         layout = layout.with_counts(isolator_counts)
+        from mbs.budget import check_reduction_memory
+        check_reduction_memory(mesh.n_nodes)
         order = ["assembly", "factorisation", "eigen solve", "static modes + projection"]
         tasks = {ph: ui.add_task(ph, total=2, info="") for ph in order}
         phase_of = {"assemble": "assembly", "factorise": "factorisation", "eigen": "eigen solve",
@@ -237,12 +253,11 @@ def write_mode_vtu(mesh, layout, path: Path, n_isolators=18, k_radial=7.3e6, c_r
     """Mode shapes of the coupled case (level-2 system, masters free, feet fixed) as point data
     ``mode_NN_<f>Hz`` (3-vectors, scaled to a largest component of 1).  ``case``: shells reduced
     with ``keep_basis`` (reduced here if not given)."""
-    import os
-    import tempfile
-
     import meshio
     import numpy as np
     import scipy.linalg as sla
+
+    from mbs.atomic import atomic_output
 
     from .reduction import expand
     from .substructure import Isolators, TwinLayerCase
@@ -269,14 +284,8 @@ def write_mode_vtu(mesh, layout, path: Path, n_isolators=18, k_radial=7.3e6, c_r
         f = np.sqrt(abs(w2[j])) / (2 * np.pi)
         point_data[f"mode_{j + 1:02d}_{f:.1f}Hz"] = nodes_all[:, :, j] / np.abs(nodes_all[:, :, j]).max()
     cells = [("tetra10" if v.shape[1] == 10 else "tetra", v) for v in mesh.volumes.values()]
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp.vtu")
-    os.close(fd)
-    try:
+    with atomic_output(path, ".tmp.vtu") as tmp:
         meshio.write(tmp, meshio.Mesh(mesh.nodes, cells, point_data=point_data), file_format="vtu")
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
     return path
 
 
