@@ -33,7 +33,7 @@ def load_case(cfg: GearboxConfig):
         return CaseSuperelement.load(cfg.case.file)
     from reduced_case import default_case
     return default_case(n_isolators=cfg.case.n_isolators, k_radial_N_m=cfg.case.isolator_stiffness,
-                        c_radial_Ns_m=cfg.case.isolator_damping)
+                        c_radial_Ns_m=cfg.case.isolator_damping, seat_layout=cfg.case.seat_layout)
 
 
 def build_system(cfg: GearboxConfig, case=None, tol: float | None = None) -> LinearSystem:

@@ -147,6 +147,20 @@ class Errors:
     pin_position_error: float = option(6.4e-6, "length", 0.0, 1e-3, "tangential pin position error of planet 1 of each "
                                        "stage [m] (rule: single pitch deviation f_pt of grade Q at the pin circle, ISO 1328-1)")
     transmission_error: bool = option(False, None, doc="profile transmission error f_fα/2 at the mesh frequency (ISO 1328)")
+    # per-member values: each entry replaces the rule above for its gear, planet or mesh (names as in
+    # `gearbox info`: gears s1, p1.., r1, s2, m1.., r2; meshes sp1.., rp1.., sm1.., rm1..)
+    eccentricity_values: dict = option({}, "length", 0.0, 1e-3, "run-out eccentricity [m] of the named gears, "
+                                       "replacing the F_r/2 rule (and the eccentricity switch) for them")
+    eccentricity_phases: dict = option({}, "angle", -1e3, 1e3, "angle [rad] of the named gears' eccentricity vector "
+                                       "at t = 0, from H towards V in the stage frame (default 0)")
+    pin_errors_tangential: dict = option({}, "length", -1e-3, 1e-3, "tangential pin position error [m] of the named "
+                                         "planets, replacing pin_position_error (planet 1) for them")
+    pin_errors_radial: dict = option({}, "length", -1e-3, 1e-3, "radial pin position error [m] of the named planets "
+                                     "(outward positive; default 0)")
+    te_amplitudes: dict = option({}, "length", 0.0, 1e-3, "transmission-error amplitude [m] at the mesh frequency of the "
+                                 "named meshes, replacing the f_fα/2 rule (and the transmission_error switch) for them")
+    te_phases: dict = option({}, "angle", -1e3, 1e3, "phase [rad] of the named meshes' transmission error, added to the "
+                             "mesh's stiffness phase (default 0)")
 
 
 @dataclass(frozen=True)
@@ -157,6 +171,14 @@ class Case:
     isolator_stiffness: float = option(7.3e6, "stiffness", 0.0, 1e12, "radial isolator stiffness [N/m] (paper 7.3e6)", lo_open=True)
     isolator_damping: float = option(6.6e5, "damping", 0.0, 1e10, "radial isolator damping [N·s/m] (paper 6.6e5)")
     file: str = option("", None, doc="path of a reduced-case .npz to use instead of the default twin-layer case")
+    seat_layout: str = option("even", None, doc="seats of the isolators on the default case's candidate seats: 'even' "
+                              "(evenly spaced from the top, the paper's) or 'bottom' (the seats of the 20° pattern "
+                              "nearest to the bottom: a cradle; = 'even' at 18)", choices=("even", "bottom"))
+
+    def validate(self, path):
+        if self.file and self.seat_layout != "even":
+            raise ConfigError(f"{path}.seat_layout: a case file carries its own isolators; remove seat_layout or "
+                              f"{path}.file")
 
 
 @dataclass(frozen=True)
@@ -348,7 +370,29 @@ def from_dict(table: dict) -> GearboxConfig:
         if compound:
             raise ConfigError(f"lumped_stage: a lumped single stage cannot be combined with [{compound[0]}]")
         kwargs["lumped_stage"] = build(LumpedStage, table["lumped_stage"], "lumped_stage")
-    return GearboxConfig(**kwargs)
+    cfg = GearboxConfig(**kwargs)
+    if cfg.lumped_stage is None:
+        _check_error_names(cfg)
+    return cfg
+
+
+def member_names(cfg: GearboxConfig) -> dict[str, list[str]]:
+    """Names of the compound train's gears, planets and meshes (as the train builder makes them)."""
+    p = [f"p{i}" for i in range(1, cfg.differential.n_planets + 1)]
+    m = [f"m{i}" for i in range(1, cfg.encased.n_planets + 1)]
+    meshes = [f"{k}{q}" for k in "sr" for q in p] + [f"{k}{q}" for k in "sr" for q in m]   # sun, ring meshes
+    return {"gears": ["s1", *p, "r1", "s2", *m, "r2"], "planets": p + m, "meshes": meshes}
+
+
+def _check_error_names(cfg: GearboxConfig) -> None:
+    names = member_names(cfg)
+    e = cfg.errors
+    for field, kind, one in (("eccentricity_values", "gears", "gear"), ("eccentricity_phases", "gears", "gear"),
+                             ("pin_errors_tangential", "planets", "planet"), ("pin_errors_radial", "planets", "planet"),
+                             ("te_amplitudes", "meshes", "mesh"), ("te_phases", "meshes", "mesh")):
+        bad = [k for k in getattr(e, field) if k not in names[kind]]
+        if bad:
+            raise ConfigError(f"errors.{field}.{bad[0]}: no {one} of that name; {kind}: {', '.join(names[kind])}")
 
 
 def default_toml_text() -> str:

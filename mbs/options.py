@@ -22,13 +22,16 @@ def option(default, kind: str | None = None, lo: float | None = None, hi: float 
 
     Parameters
     ----------
-    default : value in SI (or a default_factory callable for nested sections)
+    default : value in SI (or a default_factory callable for nested sections; a dict declares a table of
+        named values, e.g. one per gear, each converted and range-checked like a scalar of ``kind``)
     kind : physical dimension for unit strings (see :data:`mbs.units.SI_UNITS`), None for non-physical
     lo, hi : allowed closed range (``lo_open`` makes the lower bound strict)
     choices : allowed values for string options
     integer : the value must be an integer
     """
     meta = dict(kind=kind, lo=lo, hi=hi, doc=doc, lo_open=lo_open, choices=choices, integer=integer)
+    if isinstance(default, dict):       # a table of named values, each checked like a scalar option
+        return dataclasses.field(default_factory=lambda d=dict(default): dict(d), metadata=meta)
     if callable(default) and not isinstance(default, (int, float, str)):
         return dataclasses.field(default_factory=default, metadata=meta)
     if isinstance(default, (list, tuple)):
@@ -58,6 +61,11 @@ def _convert(value: Any, ftype, meta: dict, path: str):
         if not isinstance(value, dict):
             raise ConfigError(f"{path}: expected a table of settings, got {type(value).__name__}")
         return build(ftype, value, path)
+    if origin is dict or ftype is dict:
+        if not isinstance(value, dict):
+            raise ConfigError(f"{path}: expected a table of named values like {{ s1 = \"4 um\" }}, "
+                              f"got {type(value).__name__}")
+        return {str(k): _scalar(v, meta, f"{path}.{k}") for k, v in value.items()}
     if origin is tuple or ftype is tuple:
         if not isinstance(value, (list, tuple)):
             raise ConfigError(f"{path}: expected a list, got {type(value).__name__}")
@@ -118,6 +126,8 @@ def to_table(obj) -> dict:
             out[f.name] = to_table(v)
         elif isinstance(v, tuple):
             out[f.name] = list(v)
+        elif isinstance(v, dict):
+            out[f.name] = dict(v)
         elif isinstance(v, float) and not math.isfinite(v):
             out[f.name] = str(v)
         else:

@@ -47,6 +47,29 @@ def iso1328_profile_form(mn: float, d: float, grade: float) -> float:
     return (2.5 * math.sqrt(mn * 1e3) + 0.17 * math.sqrt(d * 1e3) + 0.5) * 2 ** ((grade - 5) / 2) * 1e-6
 
 
+def iso1328_single_pitch(mn: float, d: float, grade: float) -> float:
+    """Single pitch deviation f_pt [m], ISO 1328-1:2013: (0.001 d + 0.4 mn + 5)·√2^(Q−5) µm (mn, d in mm)."""
+    return (0.001 * d * 1e3 + 0.4 * mn * 1e3 + 5.0) * 2 ** ((grade - 5) / 2) * 1e-6
+
+
+def iso1328_tolerances(cfg: GearboxConfig, grade: float | None = None) -> dict[str, dict[str, float]]:
+    """The ISO 1328 tolerance of every error the train models, at ``grade`` (default the config's) [m]:
+    ``eccentricity`` per gear (F_r/2, F_r = 0.8·F_p at the pitch diameter), ``pin`` per planet (f_pt at
+    the pin circle), ``transmission_error`` per mesh (f_fα/2 at the stage's sun diameter)."""
+    Q = cfg.errors.iso1328_grade if grade is None else grade
+    out = {"eccentricity": {}, "pin": {}, "transmission_error": {}}
+    for st, tag, ptag in ((cfg.differential, "1", "p"), (cfg.encased, "2", "m")):
+        mn, beta = st.module, st.helix_angle
+        rs, rp, rr = (G.pitch_radius(z, mn, beta) for z in (st.z_sun, st.z_planet, st.z_ring))
+        for name, r in ((f"s{tag}", rs), (f"r{tag}", rr), *((f"{ptag}{i}", rp) for i in range(1, st.n_planets + 1))):
+            out["eccentricity"][name] = 0.5 * 0.8 * iso1328_total_pitch(mn, 2 * r, Q)
+        for i in range(1, st.n_planets + 1):
+            out["pin"][f"{ptag}{i}"] = iso1328_single_pitch(mn, 2 * (rs + rp), Q)
+            for k in "sr":
+                out["transmission_error"][f"{k}{ptag}{i}"] = 0.5 * iso1328_profile_form(mn, 2 * rs, Q)
+    return out
+
+
 def shaft_diameter(torque: float, tau_allow: float) -> float:
     """Solid shaft diameter [m] from d = (16·T / (π·τ_allow))^(1/3)."""
     return (16.0 * abs(torque) / (math.pi * tau_allow)) ** (1.0 / 3.0)
@@ -96,6 +119,15 @@ def _eccentricity_line(body: Body, n: np.ndarray) -> tuple[float, complex] | Non
         return None
     amp = body.eccentricity * np.exp(1j * body.eccentricity_phase) * (n[0] - 1j * n[1])
     return body.speed / (2 * math.pi), amp
+
+
+def _gear_eccentricity(rec: "_Recorder", errors, name: str, rule: float) -> tuple[float, float]:
+    """(eccentricity [m], phase [rad]) of gear ``name``: an ``errors.eccentricity_values`` entry replaces the rule."""
+    e = rule
+    if name in errors.eccentricity_values:
+        e = errors.eccentricity_values[name]
+        rec.rows.append((f"eccentricity.{name}", e, "m", "errors.eccentricity_values (user)"))
+    return e, errors.eccentricity_phases.get(name, 0.0)
 
 
 def build_train(cfg: GearboxConfig, case=None, bearing_loads: dict | None = None,
@@ -166,15 +198,18 @@ def build_train(cfg: GearboxConfig, case=None, bearing_loads: dict | None = None
         e_r_ = rec(f"eccentricity.{ring}", ecc(rr), "m", "F_r/2, F_r = 0.8·F_p (ISO 1328-1/-2, grade Q)")
         e_p = rec(f"eccentricity.{ptag}", ecc(rp), "m", "F_r/2, F_r = 0.8·F_p (ISO 1328-1/-2, grade Q)")
         x_plane = st_.differential if sname == "differential" else st_.encased
-        sun_body = Body(sun, frame, ms, Is, rbs, speed=w_s, eccentricity=e_s, station=x_plane)
-        ring_body = Body(ring, frame, mr, Ir, rbr, speed=w_r, eccentricity=e_r_, station=x_plane)
+        e_s, ph_s = _gear_eccentricity(rec, cfg.errors, sun, e_s)
+        e_r_, ph_r = _gear_eccentricity(rec, cfg.errors, ring, e_r_)
+        sun_body = Body(sun, frame, ms, Is, rbs, speed=w_s, eccentricity=e_s, eccentricity_phase=ph_s, station=x_plane)
+        ring_body = Body(ring, frame, mr, Ir, rbr, speed=w_r, eccentricity=e_r_, eccentricity_phase=ph_r, station=x_plane)
         planets = []
         for i, psi in enumerate(psis, 1):
             name = f"{ptag}{i}"
             m_i = rec(f"mass.{name}", mp, "kg", "steel annulus: pitch radius to journal bore (planet_pin_ratio·root dia.)")
             I_i = rec(f"inertia.{name}", Ip, "kg·m²", "annulus ½m(ro²+ri²)")
+            e_i, ph_i = _gear_eccentricity(rec, cfg.errors, name, e_p)
             planets.append(Body(name, frame, m_i, I_i, rbp, center=R * e_r(psi), axis_angle=psi, speed=w_p,
-                                eccentricity=e_p, station=x_plane))
+                                eccentricity=e_i, eccentricity_phase=ph_i, station=x_plane))
         bodies_stage = [sun_body] + planets + [ring_body]
 
         # meshes
@@ -199,8 +234,9 @@ def build_train(cfg: GearboxConfig, case=None, bearing_loads: dict | None = None
                         "2ζ√(k·m_eq), m_eq of the two members' I/r_b²")
                 pt, n = line
                 lines = [ln for ln in (_eccentricity_line(a, n), _eccentricity_line(bb, -n)) if ln]
-                if cfg.errors.transmission_error:
-                    lines.append((f_mesh, 0.5 * ffa * np.exp(-2j * math.pi * ph)))
+                te = cfg.errors.te_amplitudes.get(mname, 0.5 * ffa if cfg.errors.transmission_error else 0.0)
+                if te:
+                    lines.append((f_mesh, te * np.exp(1j * (cfg.errors.te_phases.get(mname, 0.0) - 2 * math.pi * ph))))
                 meshes.append(Mesh(mname, sname, kind, a.name, bb.name, pt, n, G.MeshStiffness(k, A * 1.0, B * 1.0),
                                    c, f_mesh, ph, tuple(lines), planet=i))
         stage_info[sname] = dict(n_planets=st.n_planets, sun=sun, ring=ring, planets=[p.name for p in planets],
@@ -310,7 +346,9 @@ def build_train(cfg: GearboxConfig, case=None, bearing_loads: dict | None = None
             pb = bodies_by[pname]
             housing = "c" if sname == "differential" else f"case:m{i}"
             rigid = 2 * tangential * si["sense"] * e_t(psi) + np.array([0.0, -pb.mass * g])
-            off = cfg.errors.pin_position_error * e_t(psi) if i == 1 else np.zeros(2)
+            err = cfg.errors
+            tang = err.pin_errors_tangential.get(pname, err.pin_position_error if i == 1 else 0.0)
+            off = tang * e_t(psi) + err.pin_errors_radial.get(pname, 0.0) * e_r(psi)
             journal(f"{prefix}{i}", pname, housing, pb.center, frame, pb.speed, D, L, rigid, off, pb.station,
                     transport=cfg.coupling.encased_pins == "rigid_pin")
     wsum = (mc + sum(bodies_by[p].mass for p in stage_info["differential"]["planets"]) + bodies_by["s1"].mass) * g

@@ -104,15 +104,18 @@ def default_shells(cache: str | os.PathLike | None = None, progress=None, mesh_p
 
 def default_case(n_isolators: int = 18, k_radial_N_m=7.3e6, c_radial_Ns_m=6.6e5, k_tangential_N_m=None,
                  k_axial_N_m=None, c_tangential_Ns_m=None, c_axial_Ns_m=None, cutoff_Hz: float | None = None,
-                 reduction: str = "craig-bampton", cache: str | os.PathLike | None = None) -> CaseSuperelement:
+                 reduction: str = "craig-bampton", cache: str | os.PathLike | None = None,
+                 seat_layout: str = "even") -> CaseSuperelement:
     """Superelement of the default twin-layer case with the given isolators.
 
     Stiffness/damping accept numbers (SI) or unit strings ("7.3e6 N/m", "73 N/um").
-    ``None`` tangential/axial values equal the radial ones.  First call on a fresh clone
-    reduces the committed coarse mesh (~1 min) and caches it; later calls take < 0.1 s.
+    ``None`` tangential/axial values equal the radial ones.  ``seat_layout``: the seat pattern
+    (``substructure.SEAT_PATTERNS``).  First call on a fresh clone reduces the committed coarse
+    mesh (~1 min) and caches it; later calls take < 0.1 s.
     """
     return default_shells(cache=cache).with_isolators(n_isolators, k_radial_N_m, c_radial_Ns_m, k_tangential_N_m,
-                                                      k_axial_N_m, c_tangential_Ns_m, c_axial_Ns_m, cutoff_Hz, reduction)
+                                                      k_axial_N_m, c_tangential_Ns_m, c_axial_Ns_m, cutoff_Hz, reduction,
+                                                      seat_layout=seat_layout)
 
 
 def load_superelement(path) -> CaseSuperelement:

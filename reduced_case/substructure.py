@@ -67,6 +67,11 @@ DEFAULT_CUTOFF_HZ = 1.5 * F_DIFF_MESH   # superelement modes kept up to 2917 Hz
 LEVEL1_FACTOR = 1.25        # level-1 shells keep modes up to 1.25x the superelement cutoff
 N_MIN, N_MAX = 3, 18
 ALL_COUNTS = tuple(range(N_MIN, N_MAX + 1))   # isolator counts whose seats the shells carry by default
+#: seat patterns of N isolators per row: "even" -- evenly spaced from the layout's phase (the paper's);
+#: "bottom" -- the N seats of the finest even pattern the shells carry (that of the largest count,
+#: 20 deg pitch for 18) nearest to the bottom of the case (-Y), ties towards +Z: a cradle, the same
+#: as "even" at the largest count
+SEAT_PATTERNS = ("even", "bottom")
 MASTER_ORDER = ("in", "out", "m1", "m2", "m3", "m4", "m5")
 
 
@@ -146,6 +151,24 @@ class Layout:
                               f"{list(self.counts)}); reduce again with {n} in isolator_counts")
         return _seat_index(int(n), len(self.rows_x), self.counts)
 
+    def isolator_seats(self, n: int, pattern: str = "even") -> np.ndarray:
+        """Indices into :meth:`seats` of ``n`` isolators per row laid out by ``pattern``
+        (:data:`SEAT_PATTERNS`)."""
+        if pattern == "even":
+            return self.seat_index(n)
+        if pattern != "bottom":
+            raise ConfigError(f"seat_layout: {pattern!r} is not a seat pattern; choose one of {', '.join(SEAT_PATTERNS)}")
+        finest = self.seat_index(max(self.counts))
+        per_row = len(finest) // len(self.rows_x)
+        if int(n) > per_row:
+            raise ConfigError(f"n_isolators: {n} seats on the bottom need {n} seats per row in the finest pattern, "
+                              f"these shells have {per_row}")
+        angles = np.array(self.seat_angles(finest[:per_row]))
+        # distance from the bottom; towards +Z (cos > 0) first on ties, by a margin far below the pitch
+        rank = np.abs(np.angle(np.exp(1j * (angles + math.pi / 2)))) - 1e-9 * np.cos(angles)
+        chosen = np.sort(np.argsort(rank, kind="stable")[:int(n)])
+        return np.concatenate([finest[r * per_row + chosen] for r in range(len(self.rows_x))])
+
     def seat_angles(self, idx) -> list[float]:
         fr = candidate_fractions(self.counts)
         return [self.phase + 2 * math.pi * float(fr[i % len(fr)]) for i in idx]
@@ -210,12 +233,14 @@ class Isolators:
     k_axial: float
     c_tangential: float
     c_axial: float
+    pattern: str = "even"
 
     @classmethod
     def make(cls, n, k_radial=7.3e6, c_radial=6.6e5, k_tangential=None, k_axial=None,
-             c_tangential=None, c_axial=None) -> "Isolators":
+             c_tangential=None, c_axial=None, pattern: str = "even") -> "Isolators":
         """Validated isolator set.  ``None`` tangential/axial values default to the radial ones
-        (the paper gives one stiffness and one damping per spring element)."""
+        (the paper gives one stiffness and one damping per spring element); ``pattern`` is the seat
+        pattern (:data:`SEAT_PATTERNS`)."""
         if isinstance(n, (float, np.floating)) and float(n).is_integer():
             n = int(n)
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not (N_MIN <= n <= N_MAX):
@@ -232,7 +257,16 @@ class Isolators:
         for nm, v in (("c_radial", cr), ("c_tangential", ct), ("c_axial", ca)):
             if not (0 <= v <= 1e10):
                 raise ConfigError(f"isolator.{nm}: must be in [0, 1e10] N*s/m, got {v!r}")
-        return cls(int(n), kr, cr, kt, ka, ct, ca)
+        if pattern not in SEAT_PATTERNS:
+            raise ConfigError(f"seat_layout: {pattern!r} is not a seat pattern; choose one of {', '.join(SEAT_PATTERNS)}")
+        return cls(int(n), kr, cr, kt, ka, ct, ca, pattern)
+
+    def key(self) -> dict:
+        """The set's identity for content hashes (the even pattern stays out: hashes of even sets unchanged)."""
+        d = vars(self).copy()
+        if d["pattern"] == "even":
+            del d["pattern"]
+        return d
 
     def local_blocks(self, angles) -> tuple[np.ndarray, np.ndarray]:
         """Global 3x3 stiffness [N/m] and damping [N s/m] of each isolator (radial, tangential,
@@ -510,7 +544,7 @@ class TwinLayerCase:
 
     def coupled_matrices(self, iso: Isolators):
         """Level-2 system (dense): M2, K2, C2 on [masters | inner modal+attach | outer modal+attach]."""
-        idx = self.layout.seat_index(iso.n)
+        idx = self.layout.isolator_seats(iso.n, iso.pattern)
         ci, ri = self._select(self.inner, idx)
         co, ro = self._select(self.outer, idx)
         Mi, Ki = self.inner.M[np.ix_(ci, ci)], self.inner.K[np.ix_(ci, ci)]
@@ -530,7 +564,7 @@ class TwinLayerCase:
         ``inertia`` (inertia resultant of the whole case, global X, Y, Z) and ``reaction_K``,
         ``reaction_M`` (force ON the foundation from the outer shell's support reactions);
         a missing entry is None (a cache written before they existed)."""
-        idx = self.layout.seat_index(iso.n)
+        idx = self.layout.isolator_seats(iso.n, iso.pattern)
         ci, _ = self._select(self.inner, idx)
         co, _ = self._select(self.outer, idx)
         out = dict(inertia=None, reaction_K=None, reaction_M=None)
@@ -543,15 +577,15 @@ class TwinLayerCase:
                 out[k] = F
         return out
 
-    def _body_level2(self, which: str, n: int) -> "_BodyLevel2":
-        """Shell ``which`` restricted to the seats of ``n`` isolators on an M-orthonormal interior
-        basis (cached per count; the count-independent part, :class:`_BodyBasis`, once per shell)."""
+    def _body_level2(self, which: str, seat_idx: np.ndarray) -> "_BodyLevel2":
+        """Shell ``which`` restricted to the seats ``seat_idx`` on an M-orthonormal interior
+        basis (cached per seat set; the seat-independent part, :class:`_BodyBasis`, once per shell)."""
         cache = self.__dict__.setdefault("_level2_cache", {})
         if which not in cache:
             cache[which] = _BodyBasis.make(getattr(self, which))
-        key = (which, int(n))
+        key = (which, tuple(int(i) for i in seat_idx))
         if key not in cache:
-            cache[key] = cache[which].select(self.layout.seat_index(n))
+            cache[key] = cache[which].select(np.asarray(seat_idx))
         return cache[key]
 
     def with_isolators(self, *args, **kw) -> CaseSuperelement:
@@ -564,7 +598,8 @@ class TwinLayerCase:
     def _with_isolators(self, n_isolators: int = 18, k_radial_N_m=7.3e6, c_radial_Ns_m=6.6e5, k_tangential_N_m=None,
                        k_axial_N_m=None, c_tangential_Ns_m=None, c_axial_Ns_m=None,
                        cutoff_Hz: float | None = None, reduction: str = "craig-bampton", damper_modes: bool = True,
-                       foundation: str = "force-summation", route: str = "fast") -> CaseSuperelement:
+                       foundation: str = "force-summation", route: str = "fast",
+                       seat_layout: str = "even") -> CaseSuperelement:
         """Superelement of the case with ``n_isolators`` evenly spaced isolators per row.
 
         Parameters
@@ -589,9 +624,13 @@ class TwinLayerCase:
             The plain dense route (:meth:`coupled_matrices` + :func:`final_reduction`, eagerly
             computed frequencies) is kept for the tests and the benchmark; the default fast
             route gives the same superelement to round-off.
+        seat_layout : str
+            Seat pattern of the isolators on each row (:data:`SEAT_PATTERNS`, default "even").
         """
         t0 = time.perf_counter()
-        iso = Isolators.make(n_isolators, k_radial_N_m, c_radial_Ns_m, k_tangential_N_m, k_axial_N_m, c_tangential_Ns_m, c_axial_Ns_m)
+        iso = Isolators.make(n_isolators, k_radial_N_m, c_radial_Ns_m, k_tangential_N_m, k_axial_N_m, c_tangential_Ns_m,
+                             c_axial_Ns_m, seat_layout)
+        seats = self.layout.isolator_seats(iso.n, iso.pattern)
         if reduction not in ("craig-bampton", "guyan"):
             raise ConfigError(f"reduction: must be 'craig-bampton' or 'guyan', got {reduction!r}")
         if route not in ("fast", "reference"):
@@ -611,11 +650,10 @@ class TwinLayerCase:
                 M2, K2, C2 = self.coupled_matrices(iso)
                 extra = None
                 if damper_modes:
-                    idx = self.layout.seat_index(iso.n)
-                    ci, ri = self._select(self.inner, idx)
-                    co, ro = self._select(self.outer, idx)
+                    ci, ri = self._select(self.inner, seats)
+                    co, ro = self._select(self.outer, seats)
                     B = np.hstack([self.inner.S[np.ix_(ri, ci)], -self.outer.S[np.ix_(ro, co)]])
-                    extra = B[:, nb:].T @ iso.local_blocks(self.layout.seat_angles(idx))[1]
+                    extra = B[:, nb:].T @ iso.local_blocks(self.layout.seat_angles(seats))[1]
                 Mf, Kf, Cf, fr_fixed, T = final_reduction(M2, K2, C2, nb, fc, reduction, extra_loads=extra)
                 rec = {k: None if v is None else v @ T for k, v in self.coupled_recovery(iso).items()}
                 freqs = superelement_frequencies(Mf, Kf)
@@ -631,13 +669,14 @@ class TwinLayerCase:
         names = master_dof_names(self.layout.master_names) + [f"mode_{i + 1}" for i in range(len(fr_fixed))]
         prov = dict(self.provenance)
         prov.pop("timings", None)
-        prov.update(dict(n_isolators=iso.n, isolator=vars(iso), reduction=reduction, cutoff_Hz=fc,
+        prov.update(dict(n_isolators=iso.n, isolator=vars(iso), seat_angles_rad=self.layout.seat_angles(seats),
+                         reduction=reduction, cutoff_Hz=fc,
                          rayleigh_alpha_beta=(alpha, beta), steel_damping_ratio=self.zeta, damper_modes=bool(damper_modes),
                          foundation_recovery=foundation if fK is not None else None,
                          fixed_interface_modes_Hz=fr_fixed.tolist(), level2_s=time.perf_counter() - t0))
         import hashlib, json
 
-        key = dict(iso=vars(iso), fc=fc, red=reduction, zeta=self.zeta, damper_modes=bool(damper_modes), foundation=foundation)
+        key = dict(iso=iso.key(), fc=fc, red=reduction, zeta=self.zeta, damper_modes=bool(damper_modes), foundation=foundation)
         h = hashlib.sha256((self.content_hash + json.dumps(key, sort_keys=True)).encode()).hexdigest()
         return CaseSuperelement(tuple(names), Mf, Kf, Cf, tuple(self.layout.master_names), np.asarray(self.layout.master_xyz),
                                 freqs, h, prov, foundation_K=fK, foundation_C=fC, foundation_M=fM)
@@ -657,11 +696,12 @@ class TwinLayerCase:
         Returns Mf, Kf, Cf, fixed-interface frequencies [Hz] and the recovery rows
         (dict as :meth:`coupled_recovery`, on the superelement coordinates).
         """
-        bi, bo = self._body_level2("inner", iso.n), self._body_level2("outer", iso.n)
+        seats = self.layout.isolator_seats(iso.n, iso.pattern)
+        bi, bo = self._body_level2("inner", seats), self._body_level2("outer", seats)
         nb = bi.n_master
         ni, no = bi.n, bo.n
         N = ni + no
-        Kl, Cl = iso.local_blocks(self.layout.seat_angles(self.layout.seat_index(iso.n)))
+        Kl, Cl = iso.local_blocks(self.layout.seat_angles(seats))
         alpha, beta = self._damping_coefficients()
         U = np.hstack([bi.S_int, -bo.S_int])            # (r, N)
         Ub = bi.S_b                                      # (r, nb); the outer shell has no masters
@@ -855,7 +895,7 @@ def direct_superelement(mesh, layout: Layout, iso: Isolators, cutoff_Hz=DEFAULT_
         offs[b] = off
         off += sub.n_nodes
     nodes = np.vstack([subs["inner"].nodes, subs["outer"].nodes])
-    idx = layout.seat_index(iso.n)
+    idx = layout.isolator_seats(iso.n, iso.pattern)
     seats = [layout.seats()[i] for i in idx]
     Wi = seat_functionals(subs["inner"].nodes, subs["inner"].surfaces["seat_inner"], seats, layout.seat_radius_inner, layout.patch_radius, Ks[0].shape[0])
     Wo = seat_functionals(subs["outer"].nodes, subs["outer"].surfaces["seat_outer"], seats, layout.seat_radius_outer, layout.patch_radius, Ks[1].shape[0])
