@@ -38,6 +38,10 @@ class Executor(ABC):
         """Run ``fn(*args)`` once in every worker (warm-up); results per worker."""
         return {"local": fn(*args)}
 
+    def scatter(self, data):
+        """A handle of ``data`` to put into jobs: shipped once to every worker, not with each job."""
+        return data
+
     def close(self):
         pass
 
@@ -121,6 +125,9 @@ class DaskExecutor(Executor):
                     fut.release()
         finally:
             self.client.cancel([f for f, _ in futs.values()], force=True)
+
+    def scatter(self, data):
+        return self.client.scatter(data, broadcast=True, hash=False)
 
     def run_everywhere(self, fn, *args):
         """One task pinned to each worker (not ``Client.run``: a long build must not block a worker's event loop)."""
