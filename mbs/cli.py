@@ -311,6 +311,7 @@ def main():  # pragma: no cover
 from . import cli_sweep  # noqa: E402,F401  (registers gearbox sweep)
 from . import cli_transient  # noqa: E402,F401  (registers gearbox transient, compare)
 from . import cli_montecarlo  # noqa: E402,F401  (registers gearbox montecarlo)
+from . import cli_optimize  # noqa: E402,F401  (registers gearbox optimize)
 
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(main())
