@@ -75,6 +75,23 @@ def test_superposed_histories_equal_direct_solves(model):
             assert rel < 1e-9, (key, rel)
 
 
+def test_superposition_holds_for_the_exact_periodic_solver():
+    """The harmonic balance (ΔK·ΔX kept) is linear in the errors too; superposition then holds to its
+    iteration tolerance (1e-9 of the largest line), not to round-off.  Rigid case: a solve in ~1 s."""
+    text = STUDY.format(precision="double").replace("chunk = 250", 'chunk = 250\nsolver = "exact"')
+    text = text.replace("[config]", '[config]\ncase.model = "rigid"').split("[errors.pin_position]")[0]
+    text = text.replace('gears = ["s1", "p2", "r1", "m4", "r2"]', 'gears = ["m4"]')
+    st = loads_study(text)
+    prep = prepare(st)
+    units = unit_responses(prep, SerialExecutor())
+    inputs, C = draw(prep["variables"], 13, 0, 1)
+    cfg = from_dict(sample_table(prep["base"], prep["variables"], inputs[0]))
+    h = histories(solve(build_at_loads(cfg, prep["loads"]), cfg, "exact"))
+    for key in ("mesh", "bearing"):
+        sup = np.tensordot(C[0], np.stack([u[key] for u in units]), axes=1)
+        assert np.abs(sup - h[key]).max() / np.abs(h[key]).max() < 1e-7, key
+
+
 def test_vectorised_outputs_equal_the_results_of_direct_solves(model):
     st, prep, units, tables = model
     inputs, C = draw(prep["variables"], 12, 0, 3)

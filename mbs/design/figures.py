@@ -42,7 +42,11 @@ def pareto_plot(result, chosen, path: Path) -> Path:
         ax.set_xlabel(LABELS[a])
         ax.set_ylabel(LABELS[b])
         if a == "foundation":
+            from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
             ax.set_xscale("log")
+            ax.xaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+            ax.xaxis.set_major_formatter(ScalarFormatter())
+            ax.xaxis.set_minor_formatter(NullFormatter())
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7)
     fig.suptitle(f"{st.title or 'isolator design'}: {len(result.designs)} designs, {len(result.front)} on the front",
