@@ -37,7 +37,10 @@ F_r/2 for an eccentricity, f_pt at the pin circle for a pin, f_fα/2 for a trans
 :func:`mbs.train.iso1328_tolerances`).  Distributions: ``uniform`` (low, high), ``normal`` (mean,
 std), ``truncnormal`` (mean, std, low, high), ``rayleigh`` (scale: the amplitude of a 2-D isotropic
 Gaussian with that standard deviation per axis) and ``fixed`` (value); amplitudes must be >= 0.
-A family that the study does not list keeps the gearbox config's deterministic errors.
+A family that the study does not list keeps the gearbox config's deterministic errors; a listed family
+replaces them for its listed members (a pin component without a distribution is 0).  Samples are
+drawn per chunk from the stream (seed, chunk index): the same seed and chunk size give the same
+samples whatever the executor and the number of samples.
 """
 from __future__ import annotations
 
