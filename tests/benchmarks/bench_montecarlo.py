@@ -12,6 +12,14 @@ direct / superposed per sample and for the whole study, and the largest relative
 B, peaks and RMS between the two.
 
 Target (issue 20): 100,000 samples in <= 2 min on the 2-core machine.
+
+Measured (2 vCPUs shared with another engineer's two processes, load average 5.3 -> 7.1): 100,000
+samples in 277.6 s wall, 169.3 s CPU (this process, its two workers and the 5 direct solves); phases:
+static build 13.3 s, unit responses 51.3 s (40 units), tables 11.0 s, samples 198.7 s (503 samples/s);
+direct solve median 1.81 s a sample: 910x per sample, 651x for the whole study (50.2 h of direct
+solves); superposed vs direct 2.1e-7 relative (single precision).  Target not met under that load.
+The nonlinear step alone measured 1056 samples/s per core (CPU time, 512-row blocks x 256 samples;
+895/s with 2048-row blocks, 777/s before the tables were factored and laid out for slab reductions).
 """
 from __future__ import annotations
 

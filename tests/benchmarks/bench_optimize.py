@@ -12,6 +12,14 @@
 3. The same command again on the complete store (every design from the store): the replay's wall time.
 
 Target (issue 20): the example study <= 10 min on the 2-core machine.
+
+Measured (2 vCPUs shared with another engineer's two processes, load average 3.4-5.8):
+per case sweep worker 4.10 s, design evaluator 2.32 s (ratio 0.57: no film-load iteration and no
+separate stability eigensolve; the modes are computed once, 0.6 s); the study from an empty store
+661.6 s wall (11.0 min), 512 s CPU (this process, its workers and the per-case baseline), 123 designs
+computed, median 9.7 s per design on a worker (2.3 s when run alone); replay on the complete store
+53.4 s, 0 computed.  An earlier run of 7 generations: 12.6 min at load 5-7.  The CPU time puts the
+study near 5-6 min on two free cores (two processes on these vCPUs run ~1.35x slower each).
 """
 from __future__ import annotations
 
