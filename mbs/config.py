@@ -387,12 +387,12 @@ def member_names(cfg: GearboxConfig) -> dict[str, list[str]]:
 def _check_error_names(cfg: GearboxConfig) -> None:
     names = member_names(cfg)
     e = cfg.errors
-    for field, kind, one in (("eccentricity_values", "gears", "gear"), ("eccentricity_phases", "gears", "gear"),
+    for table, kind, one in (("eccentricity_values", "gears", "gear"), ("eccentricity_phases", "gears", "gear"),
                              ("pin_errors_tangential", "planets", "planet"), ("pin_errors_radial", "planets", "planet"),
                              ("te_amplitudes", "meshes", "mesh"), ("te_phases", "meshes", "mesh")):
-        bad = [k for k in getattr(e, field) if k not in names[kind]]
+        bad = [k for k in getattr(e, table) if k not in names[kind]]
         if bad:
-            raise ConfigError(f"errors.{field}.{bad[0]}: no {one} of that name; {kind}: {', '.join(names[kind])}")
+            raise ConfigError(f"errors.{table}.{bad[0]}: no {one} of that name; {kind}: {', '.join(names[kind])}")
 
 
 def default_toml_text() -> str:

@@ -51,7 +51,6 @@ Names with ``*`` match several bearings.  Every value is validated here, before 
 from __future__ import annotations
 
 import fnmatch
-import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
