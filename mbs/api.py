@@ -29,7 +29,8 @@ def load_case(cfg: GearboxConfig):
         return check_case_masters(CaseSuperelement.load(cfg.case.file, "case.file"), cfg.case.file)
     from reduced_case.case_file import geometry_shells
     shells = geometry_shells(cfg.case.isolator_rows).with_inner_mass(cfg.case.inner_shell_mass_scale)
-    return shells.with_isolators(cfg.case.n_isolators, cfg.case.isolator_stiffness, cfg.case.isolator_damping)
+    return shells.with_isolators(cfg.case.n_isolators, cfg.case.isolator_stiffness, cfg.case.isolator_damping,
+                                 seat_layout=cfg.case.seat_layout)
 
 
 #: the bore masters the gear train attaches to (carrier journals, encased planet pins)

@@ -290,6 +290,8 @@ def main():  # pragma: no cover
 from . import cli_reduce  # noqa: E402,F401  (registers gearbox reduce, cache)
 from . import cli_sweep  # noqa: E402,F401  (registers gearbox sweep)
 from . import cli_transient  # noqa: E402,F401  (registers gearbox transient, compare)
+from . import cli_montecarlo  # noqa: E402,F401  (registers gearbox montecarlo)
+from . import cli_optimize  # noqa: E402,F401  (registers gearbox optimize)
 from . import cli_reproduce  # noqa: E402,F401  (registers gearbox reproduce)
 
 if __name__ == "__main__":  # pragma: no cover

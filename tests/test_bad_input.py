@@ -57,6 +57,7 @@ CONFIG_KINDS = [
     ("lumped stage with compound table", "[lumped_stage]\nn_planets = 3\n[differential]\nz_sun = 41", "lumped_stage"),
     ("moved solver key", '[solver]\ncarrier_bearing_coupling = "paper"', "solver.carrier_bearing_coupling"),
     ("one module for two toothings", "[floating.g1]\nmodules = [2e-3]", "floating.g1.modules"),
+    ("isolators with a case file", '[case]\nfile = "{in}/case.npz"\nn_isolators = 6', "case.n_isolators"),
     ("integer given as text", '[case]\nn_isolators = "18"', "case.n_isolators"),
     ("window beyond memory", "[solver]\nn_mesh_periods = 1000000", "[solver] n_mesh_periods"),
     ("case file missing", '[case]\nmodel = "reduced"\nfile = "{in}/none.npz"', "case.file"),
@@ -175,6 +176,12 @@ CLI_KINDS = [
     ("sweep scheduler address", ["sweep", "{in}/sweep_ok.toml", "--out", "{out}", "--scheduler", "h:8786"],
      "--scheduler"),
     ("sweep window beyond memory", ["sweep", "{in}/sweep_memory.toml", "--out", "{out}", "--serial"], "n_mesh_periods"),
+    # design studies and the reproduction
+    ("optimize study missing", ["optimize", "{in}/none.toml", "--out", "{out}", "--serial"], "does not exist"),
+    ("montecarlo study missing", ["montecarlo", "{in}/none.toml", "--out", "{out}", "--serial"], "does not exist"),
+    ("montecarlo zero samples", ["montecarlo", "{in}/none.toml", "--out", "{out}", "--samples", "0"], "--samples"),
+    ("reproduce unknown solver", ["reproduce", "--out", "{out}", "--solver", "magic"], "--solver"),
+    ("reproduce out is a file", ["reproduce", "--out", "{in}/rigid.toml"], "--out"),
     # cache
     ("cache clear negative age", ["cache", "clear", "--older-than", "-1"], "--older-than"),
 ]
