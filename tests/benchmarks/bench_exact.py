@@ -14,6 +14,9 @@ steal 1 %): new algorithm 3.5 s single runs, median of 3 14.1 s under the heavie
 7-8 admission rounds, 1-5 GMRES products, time-domain residual 1.2e-8); the previous algorithm on the same
 system 624 s in the same run (65 iterations, 5632 lines; 280 s in a quieter phase): ratio 44x; bearing RMS
 and LSC of the two within 1.7e-4 (the previous one stopped at a relative change of 1e-6).
+Measured 2026-12-18 02:35 on the quiet machine (load 1.3, steal 0.7 %), code of 6267e03: median 3.50 s
+(min 3.27, max 3.78) over 5 runs; 779 lines, 13 steps, GMRES residual 4.6e-12, time-domain residual
+1.2e-8: target met.
 """
 from __future__ import annotations
 
