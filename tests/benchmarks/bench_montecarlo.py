@@ -20,6 +20,11 @@ direct solve median 1.81 s a sample: 910x per sample, 651x for the whole study (
 solves); superposed vs direct 2.1e-7 relative (single precision).  Target not met under that load.
 The nonlinear step alone measured 1056 samples/s per core (CPU time, 512-row blocks x 256 samples;
 895/s with 2048-row blocks, 777/s before the tables were factored and laid out for slab reductions).
+Measured 2026-12-18 02:35 on the quiet machine (load 1.3 -> 2.9, nothing else running), code of 6267e03:
+100,000 samples in 95.6 s wall (executor start included), 140.1 s CPU; phases: static build 0.8 s,
+unit responses 10.8 s, tables 5.5 s, samples 77.4 s (1293 samples/s); direct solve median 0.74 s a
+sample: 957x per sample, 774x for the whole study; superposed vs direct 2.1e-7 (single precision).
+Target met.
 """
 from __future__ import annotations
 

@@ -20,6 +20,11 @@ separate stability eigensolve; the modes are computed once, 0.6 s); the study fr
 computed, median 9.7 s per design on a worker (2.3 s when run alone); replay on the complete store
 53.4 s, 0 computed.  An earlier run of 7 generations: 12.6 min at load 5-7.  The CPU time puts the
 study near 5-6 min on two free cores (two processes on these vCPUs run ~1.35x slower each).
+Measured 2026-12-18 02:37 on the quiet machine (load 2.3-2.9, nothing else running), code of 6267e03:
+per case sweep worker 2.92 s, design evaluator 1.70 s (ratio 0.58); the study from an empty store
+184.6 s wall (3.1 min), 331 s CPU, 123 designs, median 2.56 s a design; best feasible foundation
+dynamic RMS 41.9 N (4 isolators, 42.4 N/um, 2.85e4 N*s/m, even) against 110 N for the best reference:
+lower than every reference; replay 18.2 s, 0 computed (ratio 0.099).  Target met.
 """
 from __future__ import annotations
 
