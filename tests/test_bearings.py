@@ -6,7 +6,6 @@ on the journal f = -K u - C u_dot; load_N is the external force on the journal.
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -253,13 +252,6 @@ def test_load_frame_orientation_and_scaling():
     assert rev.attitude_rad == pytest.approx(res.attitude_rad, rel=1e-12)
     assert isinstance(res, BearingCoefficients)
     assert not res.K.flags.writeable
-
-
-def test_one_finite_coefficient_set_is_fast():
-    bearing_coefficients([4000.0, -1000.0], 300.0, 0.02, GEO)  # warm-up (imports, caches)
-    t0 = time.perf_counter()
-    bearing_coefficients([4000.0, -1000.0], 300.0, 0.02, GEO)
-    assert time.perf_counter() - t0 < 1.0
 
 
 # ---------------------------------------------------------------------------

@@ -85,7 +85,7 @@ def test_transmission_error_entry_replaces_the_switch():
     ('[errors]\neccentricity_values = { p4 = "1 um" }', "errors.eccentricity_values.p4: no gear of that name"),
     ('[errors]\npin_errors_radial = { s1 = "1 um" }', "errors.pin_errors_radial.s1: no planet of that name"),
     ('[errors]\nte_phases = { sp9 = 0 }', "errors.te_phases.sp9: no mesh of that name"),
-    ('[errors]\neccentricity_values = { s1 = "-1 um" }', "errors.eccentricity_values.s1: -1e-06 is out of range"),
+    ('[errors]\neccentricity_values = { s1 = "-1 um" }', "errors.eccentricity_values.s1: -1e-06 m is out of range"),
     ('[errors]\npin_errors_tangential = { m1 = "2 kg" }', "errors.pin_errors_tangential.m1: '2 kg' has the wrong unit"),
     ('[errors]\nte_amplitudes = "1 um"', "errors.te_amplitudes: expected a table of named values"),
     ('[case]\nseat_layout = "ring"', "case.seat_layout: 'ring' is not allowed, choose one of even, bottom"),

@@ -121,15 +121,12 @@ def test_superelement_structure_and_damping(tiny):
     assert f[0] < 100 and f[0] > 1
 
 
-def test_isolator_stiffness_monotonic_and_fast(tiny):
-    import time
-
+def test_isolator_stiffness_monotonic(tiny):
+    """The lowest frequency rises with the isolator stiffness (time per call: bench_reduce.py --level2)."""
     _, _, _, case = tiny
     f_prev = 0
     for k in (1e7, 3e7, 2e8, 8e8):
-        t = time.perf_counter()
         se = case.with_isolators(12, k)
-        assert time.perf_counter() - t < 1.0
         assert se.frequencies_Hz[0] > f_prev
         f_prev = se.frequencies_Hz[0]
     # unit strings at the edge

@@ -78,7 +78,10 @@ def test_claim_of_a_dead_process_is_taken_over(tmp_path):
 
 def test_ctrl_c_in_a_dask_sweep_is_one_clean_line(tmp_path):
     (tmp_path / "s.toml").write_text(SWEEP.format(periods=3000, n=8))
-    p = subprocess.Popen([sys.executable, "-c", "from mbs.cli import app; app()", "sweep", "s.toml", "--out", "out",
+    # a shell starts background jobs with SIGINT ignored, and Python keeps an inherited SIG_IGN: restore the
+    # terminal's disposition, so the test does not depend on how the suite itself was started
+    code = "import signal; signal.signal(signal.SIGINT, signal.default_int_handler); from mbs.cli import app; app()"
+    p = subprocess.Popen([sys.executable, "-c", code, "sweep", "s.toml", "--out", "out",
                           "--no-figures", "--workers", "2"], cwd=tmp_path, env=_env(), stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True, start_new_session=True)
     t0 = time.time()

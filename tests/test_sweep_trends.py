@@ -11,21 +11,12 @@ static loads no longer redistribute with the isolators (the journals' and planet
 * stiffness 10 → 200 → 800 N/µm: the encased planets' dynamic RMS falls (the paper's direction), the
   journals' dynamic RMS rises and faster above 200 N/µm (the paper's level-off is not reproduced),
   B_m rises (the paper: falls) and B_p barely moves (< 1e-3).
-Needs ``reduced_case.default_case`` (the Craig-Bampton twin-layer case).
 """
 import numpy as np
 import pytest
 
 from mbs.sweep import SerialExecutor, loads_spec, run_sweep
 
-try:
-    from reduced_case import default_case  # noqa: F401
-    HAVE_CASE = True
-except ImportError:
-    HAVE_CASE = False
-
-pytestmark = pytest.mark.skipif(not HAVE_CASE, reason="reduced twin-layer case not available yet "
-                                "(`from reduced_case import default_case` fails; issue 3 in progress)")
 
 COARSE = """
 [config]

@@ -3,9 +3,8 @@ assert the numbers they show.  Notebooks show, this file asserts.
 
 Each notebook runs as a script in a subprocess with ``VALIDATION_COARSE=1`` and a temporary
 ``VALIDATION_FIGURES`` directory, and writes ``<name>.json`` there with the numbers of its tables;
-the assertions below read that file.  Where a notebook depends on a component that is not in the
-tree (the reduced FE case, the Craig-Bampton reduction) the dependent assertion is an explicit
-xfail carrying the notebook's own reason; nothing is skipped.
+the assertions below read that file.  Nothing is skipped or xfailed: every component the
+notebooks use is in the tree.
 
 Also: no committed ``.ipynb`` may carry outputs, and every notebook opens with a parameters cell.
 """
@@ -134,8 +133,7 @@ def test_check_fe_case_fe_vs_analytic(figures_dir):
 
 def test_check_fe_case_craig_bampton_vs_full_fe(figures_dir):
     cb = run_notebook("check_fe_case", figures_dir)["craig_bampton"]
-    if cb["status"] != "ok":
-        pytest.xfail(cb["reason"])
+    assert cb["status"] == "ok", cb.get("reason")       # the reduction is in the tree: it must run
     assert cb["pass"], cb["rows"]
 
 
