@@ -23,6 +23,7 @@ from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
 
+from .bearings import THEORIES as BEARING_THEORIES
 from .options import build, option, to_table
 from .units import ConfigError
 
@@ -130,7 +131,7 @@ class MeshSettings:
 
 @dataclass(frozen=True)
 class Bearings:
-    theory: str = option("finite", None, doc="journal-bearing theory", choices=("finite", "short"))
+    theory: str = option("finite", None, doc="journal-bearing theory", choices=tuple(BEARING_THEORIES))
     oil_iso_vg: float = option(68.0, None, 2.0, 3200.0, "oil ISO viscosity grade [cSt at 40 °C]")
     oil_temperature: float = option(60.0, "temperature", -20.0, 200.0, "oil film temperature [°C]")
     oil_density: float = option(870.0, "density", 500.0, 1500.0, "oil density [kg/m³]")
