@@ -132,7 +132,7 @@ def run(cfg: GearboxConfig, solver: str = "fourier", system: LinearSystem | None
         from .solvers.fourier import run_fourier
         resp = run_fourier(system, **grid, **kw)
     elif solver == "exact":
-        from .solvers.periodic import run_periodic
+        from .solvers.exact import run_periodic
         resp = run_periodic(system, **grid, **kw)
     else:
         from .solvers.transient import options_from_config, run_transient, transient_results

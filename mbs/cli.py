@@ -84,7 +84,7 @@ def modes(config: Optional[Path] = CONFIG, out: Path = OUT,
     from .cli_parse import Spec, parse_count
     from .progress import status
     from .solvers.modal import run_modal
-    from .solvers.periodic import stability_report
+    from .solvers.exact import stability_report
     with _guard():
         check_out(out)
         parse_count(count, Spec("--count", None, "", 1.0, 1, 10 ** 5, integer=True))

@@ -77,7 +77,7 @@ def guard():
 
     from .api import UnstableSystem
     from .solvers.fourier import SingularSystemError
-    from .solvers.periodic import NotConverged
+    from .solvers.exact import NotConverged
     try:
         yield
     except _PASS_THROUGH + (click.exceptions.ClickException,):

@@ -1,6 +1,6 @@
 """Transient against the steady states of one config: compare.json, compare.md and overlay plots.
 
-References: ``exact`` (the periodic steady state, :func:`mbs.solvers.periodic.run_periodic`: keeps
+References: ``exact`` (the periodic steady state, :func:`mbs.solvers.exact.run_periodic`: keeps
 ΔK·ΔX, so a settled transient must agree with it) and ``fourier`` (the paper's method, Eq. 27, which
 drops ΔK·ΔX).  Every solution goes through the one results path (:class:`mbs.results.Results`) on
 the SAME time grid (the transient's recording window; the steady states are evaluated there), so
@@ -129,7 +129,7 @@ def run_compare(cfg, system=None, options=None, progress=None, against=REFERENCE
 
     from . import api
     from .solvers.fourier import run_fourier
-    from .solvers.periodic import run_periodic
+    from .solvers.exact import run_periodic
     from .solvers.transient import options_from_config, run_transient, transient_results
     status = status or (lambda msg: nullcontext())
     system = system or api.build_system(cfg)

@@ -19,7 +19,7 @@ from conftest import rigid_system
 def _ivp(system, lines, q0, v0, t_end, t_eval, rtol=1e-10):
     """Integrate M q̈ + D(t) q̇ + K(t) q = F(t): forcing ``lines`` (DC included), the mesh stiffness at its
     mean, the bearing law's periodic part (if any) exactly."""
-    from mbs.solvers.periodic import PeriodicModel
+    from mbs.solvers.exact import PeriodicModel
     pm = PeriodicModel.of(system, meshes=False)
     Minv = np.linalg.inv(system.M)
     n = system.n

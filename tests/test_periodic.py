@@ -11,7 +11,7 @@ from mbs.config import LumpedStage, loads
 from mbs.lumped import build_lumped_stage
 from mbs.model import Bearing, Body, GearTrain
 from mbs.results import Results
-from mbs.solvers.periodic import PeriodicModel, run_periodic, solve_periodic
+from mbs.solvers.exact import PeriodicModel, run_periodic, solve_periodic
 from mbs.system import assemble
 
 from conftest import ISOTROPIC_CARRIER_JOURNALS, RIGID
@@ -110,7 +110,7 @@ def test_exact_and_paper_method_agree_where_theory_says_they_should(compare_rigi
 
 
 def test_floquet_multipliers_of_the_baseline_are_inside_the_unit_circle():
-    from mbs.solvers.periodic import stability_report
+    from mbs.solvers.exact import stability_report
     cfg = loads(RIGID)
     rep = stability_report(api.build_system(cfg))
     assert rep["stable"] and rep["lti_unstable"] == []

@@ -1,7 +1,7 @@
 """Full coupled model: Exudyn transient (inertial frame) vs the exact periodic steady state and the
 Fourier steady state, and where the paper's method causes the difference.
 
-Reference: the exact periodic solver (:mod:`mbs.solvers.periodic`: harmonic balance of the SAME linear
+Reference: the exact periodic solver (:mod:`mbs.solvers.exact`: harmonic balance of the SAME linear
 system keeping ΔK_m(t)·ΔX(t) and the bearing law as the system writes it).  The transient (an
 independent integration in the inertial frame, the carrier really turning, its tilt a 3D Exudyn
 rigid body) must agree with it under either bearing law; the Fourier solution (which drops ΔK·ΔX,
@@ -20,7 +20,7 @@ from mbs.config import loads
 from mbs.response import Response
 from mbs.results import Results
 from mbs.solvers.fourier import run_fourier, static_state
-from mbs.solvers.periodic import solve_periodic
+from mbs.solvers.exact import solve_periodic
 from mbs.solvers.transient import TransientOptions, run_transient, transient_results
 
 PAPER_LAW = '[coupling]\ncarrier_bearing_coupling = "paper"\n'

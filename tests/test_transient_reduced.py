@@ -1,6 +1,6 @@
 """Full coupled model on the coarse default reduced case (``reduced_case.default_case``): the Exudyn
 transient (inertial frame, the case condensed exactly inside each generalized-α step) against the
-exact periodic steady state (:func:`mbs.solvers.periodic.run_periodic`: harmonic balance keeping
+exact periodic steady state (:func:`mbs.solvers.exact.run_periodic`: harmonic balance keeping
 ΔK·ΔX and the exact carrier-journal law — the right reference; the paper's Fourier method drops
 ΔK·ΔX and is ~50 % off on the carrier journals, see ``test_transient_full.py``).
 
@@ -70,7 +70,7 @@ def _rel(a, b):
 
 @pytest.mark.slow    # 214 s measured, 204 s of it the exact solver; the transient is 5 s
 def test_full_model_reduced_case_transient_vs_exact_periodic(reduced):
-    from mbs.solvers.periodic import run_periodic
+    from mbs.solvers.exact import run_periodic
     from mbs.solvers.transient import TransientOptions, run_transient, transient_results
     cfg, s = reduced
     assert s.train.case is not None

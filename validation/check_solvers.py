@@ -53,7 +53,7 @@ from mbs import api  # noqa: E402
 from mbs.config import loads  # noqa: E402
 from mbs.results import Results  # noqa: E402
 from mbs.solvers.fourier import run_fourier  # noqa: E402
-from mbs.solvers.periodic import run_periodic  # noqa: E402
+from mbs.solvers.exact import run_periodic  # noqa: E402
 from mbs.solvers.transient import TransientOptions, run_transient, transient_results  # noqa: E402
 
 cfg = loads(RIGID_TOML)

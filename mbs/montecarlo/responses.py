@@ -44,7 +44,7 @@ def solve(system, cfg, solver: str):
     if solver == "fourier":
         from ..solvers.fourier import run_fourier
         return run_fourier(system, **grid)
-    from ..solvers.periodic import run_periodic
+    from ..solvers.exact import run_periodic
     return run_periodic(system, **grid)
 
 

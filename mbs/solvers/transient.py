@@ -89,7 +89,7 @@ class TransientOptions:
     samples_per_period: int = 32
     steps_per_sample: int = 3            # h = T_mesh / (samples_per_period · steps_per_sample): 96 steps per period
     initial: str = "static"              # "static" (X̄), "fourier" (the Fourier steady state at t = 0) or "exact"
-                                         # (the exact periodic steady state, mbs.solvers.periodic, at t = 0)
+                                         # (the exact periodic steady state, mbs.solvers.exact, at t = 0)
     initial_lines: object = None         # for "fourier"/"exact": that solver's line spectrum of q (DC included),
                                          # when already computed (Response.lines)
     settle: str | float = "auto"         # seconds before recording, or "auto" (steady-state detection)
@@ -165,7 +165,7 @@ def _initial_state(system: LinearSystem, model: InertialModel, opts: TransientOp
         if opts.initial_lines is not None:
             X = opts.initial_lines                     # a full spectrum, DC included
         else:
-            from .periodic import solve_periodic
+            from .exact import solve_periodic
             X = solve_periodic(system).X
         q = X.evaluate(np.array([0.0]))[:, 0]
         qd = X.derivative().evaluate(np.array([0.0]))[:, 0]

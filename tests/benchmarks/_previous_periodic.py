@@ -11,7 +11,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 
 from mbs.lines import Lines
-from mbs.solvers.periodic import PeriodicModel
+from mbs.solvers.exact import PeriodicModel
 
 
 def _nonzero_pattern(A):

@@ -2,7 +2,7 @@
 
     python3 tests/benchmarks/bench_exact.py [--repeat 5] [--baseline] [--case rigid|reduced]
 
-Prints the median over ``--repeat`` runs of :func:`mbs.solvers.periodic.solve_periodic` (system built once,
+Prints the median over ``--repeat`` runs of :func:`mbs.solvers.exact.solve_periodic` (system built once,
 case shells cached), the line count, the GMRES residual and the time-domain residual, the CPU steal
 during the runs, and with ``--baseline`` the previous algorithm (tests/benchmarks/_previous_periodic.py:
 fixed point + Anderson on merged line spectra, then GMRES with a line solve per line and product) on the
@@ -31,7 +31,7 @@ from mbs import api  # noqa: E402
 from mbs.config import loads  # noqa: E402
 from mbs.response import Response  # noqa: E402
 from mbs.results import Results  # noqa: E402
-from mbs.solvers.periodic import solve_periodic  # noqa: E402
+from mbs.solvers.exact import solve_periodic  # noqa: E402
 
 
 def steal_s() -> float:

@@ -51,7 +51,7 @@ def main():
     t_end = 7.0 / decay + window
     if a.ivp_max_s:
         t_end = min(t_end, a.ivp_max_s)
-    from mbs.solvers.periodic import PeriodicModel
+    from mbs.solvers.exact import PeriodicModel
     n = system.n
     Minv = np.linalg.inv(system.M)
     q0 = static_solution(system)

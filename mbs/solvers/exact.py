@@ -1,4 +1,4 @@
-"""Exact periodic steady state of the linear periodically time-varying (LPTV) system.
+"""The `exact` solver: periodic steady state of the linear periodically time-varying (LPTV) system.
 
 What the paper's Eq. 27 drops, kept here:
 
