@@ -1,4 +1,4 @@
-"""The `exact` solver: periodic steady state of the linear periodically time-varying (LPTV) system.
+"""The ``exact`` solver: periodic steady state of the linear periodically time-varying (LPTV) system.
 
 What the paper's Eq. 27 drops, kept here:
 
@@ -20,11 +20,15 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg as sla
 
 from ..lines import Lines
 from ..response import Response
 from ..system import LinearSystem
+from .fourier import time_grid
+from .harmonic import solve_harmonic_balance
 from .line_solver import LineSolver
+from .modal import modes_of, state_matrix
 
 
 class NotConverged(RuntimeError):
@@ -102,7 +106,6 @@ def solve_periodic(system: LinearSystem, tol: float = 1e-9, prune: float = 1e-9,
     operator products), with a final check that no line above the threshold is missing.  What the
     pruning leaves out is measured independently by the time-domain residual of the full LPTV equation
     (``PeriodicSolution.residual``).  ``max_iter`` (deprecated name) caps the admission steps."""
-    from .harmonic import solve_harmonic_balance
     pm = PeriodicModel.of(system, meshes=meshes, bearings=bearings)
     F = system.forces + system.mesh_rhs_lines(None)
     rounds = admit_iterations if max_iter is None else min(admit_iterations, max_iter)
@@ -135,7 +138,6 @@ def time_domain_residual(pm: PeriodicModel, X: Lines, n_t: int = 24) -> float:
 
 def run_periodic(system: LinearSystem, t: np.ndarray | None = None, n_periods: int = 800,
                  samples_per_period: int = 32, **kw) -> Response:
-    from .fourier import time_grid
     sol = solve_periodic(system, **kw)
     dc, _ = sol.X.split_dc()
     if t is None:
@@ -158,8 +160,6 @@ def floquet_multipliers(system: LinearSystem, family: str, n_steps: int = 64) ->
     the product of exp(A(t_k)·h) over ``n_steps`` sub-intervals (midpoint rule in the parametric
     terms; exact for the stiff, heavily damped film modes).
     """
-    import scipy.linalg as sla
-    from .modal import state_matrix
     stage = {"differential_mesh": "differential", "encased_mesh": "encased"}.get(family)
     if family == "carrier_bearings":
         pm = PeriodicModel.of(system, meshes=False)
@@ -187,7 +187,6 @@ def floquet_multipliers(system: LinearSystem, family: str, n_steps: int = 64) ->
 
 def stability_report(system: LinearSystem) -> dict:
     """LTI eigenvalues of the paper's model and of the exact-mean model, and Floquet multipliers."""
-    from .modal import modes_of
     lti = modes_of(system.M, system.D, system.K, system.dof_names)
     pm = PeriodicModel.of(system)
     mean = modes_of(system.M, pm.Dbar, pm.Kbar, system.dof_names)

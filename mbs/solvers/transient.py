@@ -1,4 +1,4 @@
-"""Exudyn transient of the coupled gear train in the inertial frame (issue 4).
+"""Exudyn transient of the coupled gear train in the inertial frame.
 
 The model is built from the linear system's own coupling data (:mod:`.inertial`, built into
 Exudyn by :mod:`.exudyn_model`), integrated with the implicit generalized-α method at a fixed
@@ -30,37 +30,10 @@ steps/mesh period   bearing RMS     LSC B      LSC per planet    mesh force (of 
 ρ∞ = 0.9 damps only what the step cannot resolve (the overdamped oil-film modes with |λ| up
 to 1.6e7 1/s, which also rule out explicit integrators: RK44 would need h < 0.17 µs).
 
-Cost (``tests/benchmarks/bench_transient.py --periods 20 --repeat 5``, 2-core machine shared with
-other sessions, load average 1.7–2.0, which moves absolute times by ~1.5× between runs (solve_ivp
-itself: 220–330 µs per BDF step on the rigid case); medians of CPU time; scipy ``solve_ivp`` on the
-same equations, analytic Jacobian, rtol 1e-6, over the same simulated time):
-
-=====================  ===============================  =====================================
-model                  before (c392e44, 192 steps/T)    now (96 steps/T, prestep, condensed)
-=====================  ===============================  =====================================
-rigid case (43 DOFs)   160 µs/step; solve_ivp BDF 1.6×, 46–75 µs/step; BDF 5.2–6.3×,
-                       Radau 3.4× slower than Exudyn    Radau 12–13× slower
-coarse reduced case    5730 µs/step; BDF 1.1×,          127–207 µs/step; BDF 43–55×,
-(425 DOFs)             Radau 2.6×                       Radau 79–98×
-=====================  ===============================  =====================================
-
-Where it went: the case as an Exudyn ``ObjectGenericODE2`` (dense C from the isolator dashpots,
-arrow M) cost 95 % of the step (Exudyn multiplies its matrices as triplets and its LU fills the
-dense block); it is now condensed exactly inside the step (:class:`.exudyn_model.CaseCondensation`,
-≈ 40 µs/step of numpy; Exudyn keeps the 14 bore DOFs).  The time-varying part is evaluated for 64
-steps at a time on Exudyn's step grid (:meth:`.inertial.InertialModel.operator_values`, ≈ 8 µs per
-step) and set once per step as a linear element (``coupling="prestep"``: ≈ 10 µs for the two
-matrix containers, filled from sparse triplets prepared per 64-step block), and the condensed case
-is a linear element too (constant stiffness −H, its force vector set in the same prestep call from
-Exudyn's replicated u-predictor: ``case_force="linear"``; before, its force user function ran on
-every Newton call, ≈ 3 per step), so the Newton iterations (≈ 1.8 per step at rel. tolerance 3e-3,
-Jacobian built once per solve of 600 steps) run without Python; with tooth separation the force
-is evaluated per Newton call (≈ 5 µs crossing + 3 µs list-to-array + the product, 2.9 calls per
-step).  The issue's 40 µs/step is not reached: Exudyn's C++ step for 43 coordinates is ≈ 15–20 µs
-and the per-step Python (prestep call, operator block, two containers, the condensed case's
-≈ 40 µs of memory-bound numpy) adds 30–130 µs.  Same session, interleaved, 1920 steps, load ≈ 1.9:
-reduced case 189 → 167 µs/step CPU median (7 pairs), rigid case 79 → 77; the ≥ 10× over
-``solve_ivp`` is reached for the reduced case, and for the rigid case against Radau (BDF: 5–6×).
+Cost: the case is condensed exactly inside each step (:class:`.exudyn_model.CaseCondensation`) and
+the time-varying part is set once per step as a linear element (``coupling="prestep"``), so the
+Newton iterations run without Python; measured µs per step against scipy ``solve_ivp`` are in the
+docstring of ``tests/benchmarks/bench_transient.py``.
 
 Drive: the input torque and the output load torque are the train's ``Load``s; the load end of
 the output shaft (the ``c-load`` torsion spring of the train) turns at the prescribed nominal
@@ -77,8 +50,13 @@ import numpy as np
 
 from ..lines import Lines
 from ..response import Response
+from ..results import Results, coupling_forces
 from ..system import LinearSystem
+from .exact import solve_periodic
+from .exudyn_model import build_exudyn, read_sensors, simulation_settings, solve_chunk
+from .fourier import excitation_lines, frequency_response, static_solution
 from .inertial import InertialModel, build_inertial_model
+from .modal import run_modal
 
 
 @dataclass
@@ -106,7 +84,7 @@ class TransientOptions:
     carrier_bearings: str | None = None  # None: the system's bearing law; "paper" / "exact" to override (diagnostics)
     all_in_user: bool = False            # every element through the Python force (diagnostics only)
     coupling: str = "prestep"            # "prestep": the time-varying part as a linear element set once per step (the
-                                         # Newton iterations then run in C++; ~25 % faster on the rigid case);
+                                         # Newton iterations then run in C++);
                                          # "force": forceUserFunction per Newton iteration (+ Jacobian), always used
                                          # with tooth separation (nonlinear)
     case_coupling: str = "condensed"     # "condensed": the case DOFs no element touches integrated exactly inside
@@ -114,20 +92,18 @@ class TransientOptions:
     case_force: str = "linear"           # condensed case without the force-mode user function: "linear" a linear element
                                          # (stiffness −H once, force vector in the one prestep call, no Python in the
                                          # Newton iterations); "user" its own forceUserFunction per Newton iteration
-    newton_rel_tol: float = 3e-3         # of the step's initial residual; vs the exact periodic solution (rigid case,
-                                         # 40 mesh periods) the differences stay at the discretisation floor: bearing RMS
-                                         # 1.2e-4, LSC 5e-6, mesh force 6e-5 of its peak (5.4e-5 at 1e-4), 20 % fewer calls
-    newton_abs_tol: float = 1.0          # N: 1 N against mesh stiffness 1e9 N/m is 1e-9 m; measured effect 2e-6 relative
-    chunk_steps: int = 600               # steps per Exudyn solve (progress report; the Jacobian is rebuilt per solve:
-                                         # 600 instead of 3000 steps saves 0.3 Newton calls per step; each restart resets
-                                         # the algorithmic accelerations: 6e-6 of the dynamic range over a run-up)
+    newton_rel_tol: float = 3e-3         # of the step's initial residual: the differences to the exact periodic solution
+                                         # stay at the step's discretisation floor (see tests/benchmarks/bench_transient.py)
+    newton_abs_tol: float = 1.0          # N: 1 N against mesh stiffness 1e9 N/m is 1e-9 m
+    chunk_steps: int = 600               # steps per Exudyn solve (progress report; the Jacobian is rebuilt per solve,
+                                         # which keeps modified Newton near the changing stiffness; each restart resets
+                                         # the algorithmic accelerations, a negligible error)
 
 
 def runup_profile(T: float, r0: float = 0.0):
     """Speed ratio r(t) = r0 + (1 − r0)·smoothstep(t/T); returns t -> (s, ṡ) with s = ∫ r dt."""
     def f(t):
         if t >= T:
-            x = 1.0
             s = T * (r0 + (1 - r0) * 0.5) + (t - T)
             return s, 1.0
         x = t / T
@@ -148,12 +124,10 @@ def _f_ref(system: LinearSystem) -> float:
 def transient_results(resp: Response, config: dict | None = None):
     """:class:`mbs.results.Results` of a transient run: the one results path (the response carries the
     kinematic time and the carrier angle of a run-up, so nothing is patched afterwards)."""
-    from ..results import Results
     return Results.from_response(resp, config)
 
 
 def _initial_state(system: LinearSystem, model: InertialModel, opts: TransientOptions):
-    from .fourier import excitation_lines, frequency_response, static_solution
     q0 = static_solution(system)
     if opts.initial == "static":
         q, qd = q0.copy(), np.zeros_like(q0)
@@ -165,7 +139,6 @@ def _initial_state(system: LinearSystem, model: InertialModel, opts: TransientOp
         if opts.initial_lines is not None:
             X = opts.initial_lines                     # a full spectrum, DC included
         else:
-            from .exact import solve_periodic
             X = solve_periodic(system).X
         q = X.evaluate(np.array([0.0]))[:, 0]
         qd = X.derivative().evaluate(np.array([0.0]))[:, 0]
@@ -178,7 +151,6 @@ def _initial_state(system: LinearSystem, model: InertialModel, opts: TransientOp
 
 
 def _lowest_line(system: LinearSystem, q0: np.ndarray) -> float:
-    from .fourier import excitation_lines
     ln = excitation_lines(system, q0)
     ln = Lines(ln.freqs[ln.freqs > 0], ln.amps[ln.freqs > 0])
     if not len(ln.freqs):
@@ -193,7 +165,6 @@ def _chunk_metric(model: InertialModel, system: LinearSystem, t, qe, qd, q0) -> 
     scaled by that bearing's RMS resultant / that mesh's RMS.  Means over a chunk of one period of
     the lowest line barely move with the other, incommensurate lines of a quasi-periodic response
     (RMS and maxima do), but they carry the decay of the start transient."""
-    from ..results import coupling_forces
     q, v = model.to_linear(t, qe, qd)
     s, sd = model.kin_array(t)
     resp = Response(system, t, q, v, q0, "transient", s=s, sdot=sd)
@@ -217,7 +188,6 @@ def run_transient(system: LinearSystem, opts: TransientOptions | None = None, pr
 
     ``progress(t_sim, t_end_estimate, phase)`` is called after every chunk of steps.
     """
-    from .exudyn_model import build_exudyn, read_sensors, simulation_settings, solve_chunk
     opts = opts or TransientOptions()
     ratio = runup_profile(opts.runup_time, opts.runup_start) if opts.runup_time > 0 else None
     model = build_inertial_model(system, contact_loss=opts.contact_loss, speed_ratio=ratio,
@@ -233,12 +203,39 @@ def run_transient(system: LinearSystem, opts: TransientOptions | None = None, pr
     em = build_exudyn(model, qe, ve, mode=coupling, step=h, condense_case=condense, rho_inf=opts.rho_inf,
                       case_force=opts.case_force)
     T_win = opts.n_periods / f_ref
-    wall0 = time.perf_counter()
-    state = {"t": 0.0, "steps": 0, "case_coupling": ("condensed" if em.condensed is not None else
-                                                      "full" if system.train.case is not None else "none"),
-             "condensed_case_dofs": em.info.get("condensed_case_dofs", 0)}
+    run = _ChunkedRun(system, model, em, opts, q0, h, dt, coupling, progress)
+    if opts.runup_time > 0 and opts.record_runup:
+        t, Q, V = run.advance(opts.runup_time + T_win, "run-up", opts.runup_time + T_win)
+        return run.response(t, Q, V, True, [])
+    if opts.runup_time > 0:
+        run.advance(opts.runup_time, "run-up", opts.runup_time + T_win)
+    if isinstance(opts.settle, (int, float)) and not isinstance(opts.settle, bool):
+        if opts.settle > 0:
+            run.advance(float(opts.settle), "settling", run.t + float(opts.settle) + T_win)
+        settled, history = True, []
+    else:
+        settled, history = _settle_automatically(run, f_ref, T_win)
+    t, Q, V = run.advance(T_win, "recording", run.t + T_win)
+    return run.response(t, Q, V, settled, history)
 
-    def run(duration: float, phase: str, t_end_est: float):
+
+class _ChunkedRun:
+    """One transient run: Exudyn solves of at most ``opts.chunk_steps`` steps from the current time
+    ``t`` [s], the step ``h`` [s] and sample spacing ``dt`` [s], the steps done and the wall clock."""
+
+    def __init__(self, system: LinearSystem, model: InertialModel, em, opts: TransientOptions, q0: np.ndarray,
+                 h: float, dt: float, coupling: str, progress):
+        self.system, self.model, self.em, self.opts, self.q0 = system, model, em, opts, q0
+        self.h, self.dt, self.coupling, self.progress = h, dt, coupling, progress
+        self.wall0 = time.perf_counter()
+        self.t, self.steps = 0.0, 0
+        self.case_coupling = ("condensed" if em.condensed is not None else
+                              "full" if system.train.case is not None else "none")
+        self.condensed_case_dofs = em.info.get("condensed_case_dofs", 0)
+
+    def advance(self, duration: float, phase: str, t_end_est: float):
+        """Integrate ``duration`` seconds; (t, qe, q̇e) of the samples after the start time."""
+        opts, h, dt = self.opts, self.h, self.dt
         n_total = int(round(duration / h))
         t, Q, V = [], [], []
         done = 0
@@ -247,86 +244,77 @@ def run_transient(system: LinearSystem, opts: TransientOptions | None = None, pr
             # whole samples per chunk keep the sample grid exact across chunks
             n = max(opts.steps_per_sample, (n // opts.steps_per_sample) * opts.steps_per_sample) \
                 if n_total - done >= opts.steps_per_sample else n
-            t0 = state["t"]
+            t0 = self.t
             st = simulation_settings(h, n, t0, dt, opts.integrator, opts.rho_inf)
             st.timeIntegration.newton.relativeTolerance = opts.newton_rel_tol
             st.timeIntegration.newton.absoluteTolerance = opts.newton_abs_tol
-            solve_chunk(em, st, opts.integrator)
-            tt, qq, vv = read_sensors(em)
+            solve_chunk(self.em, st, opts.integrator)
+            tt, qq, vv = read_sensors(self.em)
             keep = (tt > t0 + 0.5 * dt) & (tt <= t0 + n * h + 0.5 * dt)
             t.append(tt[keep])
             Q.append(qq[:, keep])
             V.append(vv[:, keep])
             done += n
-            state["t"] = t0 + n * h
-            state["steps"] += n
-            if progress is not None:
-                progress(state["t"], t_end_est, phase)
+            self.t = t0 + n * h
+            self.steps += n
+            if self.progress is not None:
+                self.progress(self.t, t_end_est, phase)
         return np.concatenate(t), np.hstack(Q), np.hstack(V)
 
-    # -- settling ----------------------------------------------------------------------------
-    history = []
-    if opts.runup_time > 0 and opts.record_runup:
-        t, Q, V = run(opts.runup_time + T_win, "run-up", opts.runup_time + T_win)
-        return _response(system, model, opts, q0, t, Q, V, state, wall0, True, history, coupling)
-    if opts.runup_time > 0:
-        run(opts.runup_time, "run-up", opts.runup_time + T_win)
-    if isinstance(opts.settle, (int, float)) and not isinstance(opts.settle, bool):
-        if opts.settle > 0:
-            run(float(opts.settle), "settling", state["t"] + float(opts.settle) + T_win)
-        settled = True
-    else:
-        # chunks cover the period of the lowest significant line (the statistics of a quasi-periodic
-        # response then repeat); from the static state the transient must also have decayed for
-        # settle_taus time constants of the slowest LTI mode before a chunk counts
-        f_low = _lowest_line(system, q0)
-        chunk = opts.settle_chunk or min(max(1.0 / f_low, 10.0 / f_ref), 1.0)
-        chunk = max(dt * 2, round(chunk / dt) * dt)
-        t_min = 0.0
-        if opts.initial == "static":
-            from .modal import run_modal
-            decay = -run_modal(system).eigenvalues.real
-            decay = decay[decay > 1e-9]
-            t_min = min(opts.settle_taus / decay.min(), opts.max_settle) if decay.size else 0.0
-        history.append({"chunk_s": chunk, "min_settle_s": t_min})
-        prev = None
-        settled = False
-        while state["t"] < opts.max_settle:
-            est = state["t"] + 2 * chunk + T_win
-            t, Q, V = run(chunk, "settling", est)
-            met, scale = _chunk_metric(model, system, t, Q, V, q0)
-            if prev is not None:
-                change = float(np.max(np.abs(met - prev) / scale))
-                history.append({"t_s": state["t"], "max_rel_change": change})
-                if change < opts.settle_tol and state["t"] >= t_min:
-                    settled = True
-                    break
-            prev = met
-    t, Q, V = run(T_win, "recording", state["t"] + T_win)
-    return _response(system, model, opts, q0, t, Q, V, state, wall0, settled, history, coupling)
+    def response(self, t, Q, V, settled: bool, history: list) -> Response:
+        """The recorded window on the linear model's DOFs, with the run's metadata."""
+        system, model, opts = self.system, self.model, self.opts
+        wall = time.perf_counter() - self.wall0
+        q, qd = model.to_linear(t, Q, V)
+        s, sd = model.kin_array(t)
+        meta = {"integrator": opts.integrator, "coupling": self.coupling, "rho_inf": opts.rho_inf,
+                "step_s": float(t[1] - t[0]) / opts.steps_per_sample if len(t) > 1 else 0.0,
+                "sample_s": float(t[1] - t[0]) if len(t) > 1 else 0.0,
+                "steps": self.steps, "wall_s": wall, "us_per_step": 1e6 * wall / max(self.steps, 1),
+                "user_calls_per_step": model.n_calls / max(self.steps, 1),
+                "t_record_start_s": float(t[0]), "settled": settled, "settle_history": history,
+                "initial": opts.initial, "contact_loss": opts.contact_loss,
+                "runup_time_s": opts.runup_time, "threads": 1,
+                "bearing_law": opts.carrier_bearings or system.train.frame_coupling,
+                "case_coupling": self.case_coupling, "condensed_case_dofs": self.condensed_case_dofs,
+                "constant_elements": model.split.get("constant", []),
+                "carrier_frame_elements": model.split.get("rotating", []),
+                "frame": "inertial (Exudyn), converted to the linear model's frames"}
+        ramp = model.speed_ratio is not None
+        resp = Response(system, t, q, qd, self.q0, "transient", meta=meta, contact_loss=opts.contact_loss,
+                        s=s if ramp else None, sdot=sd if ramp else None)
+        resp.inertial_model = model
+        return resp
 
 
-def _response(system, model, opts, q0, t, Q, V, state, wall0, settled, history, coupling) -> Response:
-    wall = time.perf_counter() - wall0
-    q, qd = model.to_linear(t, Q, V)
-    s, sd = model.kin_array(t)
-    meta = {"integrator": opts.integrator, "coupling": coupling, "rho_inf": opts.rho_inf,
-            "step_s": float(t[1] - t[0]) / opts.steps_per_sample if len(t) > 1 else 0.0,
-            "sample_s": float(t[1] - t[0]) if len(t) > 1 else 0.0,
-            "steps": state["steps"], "wall_s": wall, "us_per_step": 1e6 * wall / max(state["steps"], 1),
-            "user_calls_per_step": model.n_calls / max(state["steps"], 1),
-            "t_record_start_s": float(t[0]), "settled": settled, "settle_history": history,
-            "initial": opts.initial, "contact_loss": opts.contact_loss,
-            "runup_time_s": opts.runup_time, "threads": 1,
-            "bearing_law": opts.carrier_bearings or system.train.frame_coupling,
-            "case_coupling": state["case_coupling"], "condensed_case_dofs": state["condensed_case_dofs"],
-            "constant_elements": model.split.get("constant", []),
-            "carrier_frame_elements": model.split.get("rotating", []),
-            "frame": "inertial (Exudyn), converted to the linear model's frames"}
-    resp = Response(system, t, q, qd, q0, "transient", meta=meta, contact_loss=opts.contact_loss,
-                    s=s if model.speed_ratio is not None else None, sdot=sd if model.speed_ratio is not None else None)
-    resp.inertial_model = model
-    return resp
+def _settle_automatically(run: _ChunkedRun, f_ref: float, T_win: float) -> tuple[bool, list]:
+    """Integrate chunks until the chunk means stop changing (``opts.settle_tol``) or ``opts.max_settle``;
+    (settled, history of the relative changes)."""
+    system, opts, q0, dt = run.system, run.opts, run.q0, run.dt
+    # chunks cover the period of the lowest significant line (the statistics of a quasi-periodic
+    # response then repeat); from the static state the transient must also have decayed for
+    # settle_taus time constants of the slowest LTI mode before a chunk counts
+    f_low = _lowest_line(system, q0)
+    chunk = opts.settle_chunk or min(max(1.0 / f_low, 10.0 / f_ref), 1.0)
+    chunk = max(dt * 2, round(chunk / dt) * dt)
+    t_min = 0.0
+    if opts.initial == "static":
+        decay = -run_modal(system).eigenvalues.real
+        decay = decay[decay > 1e-9]
+        t_min = min(opts.settle_taus / decay.min(), opts.max_settle) if decay.size else 0.0
+    history = [{"chunk_s": chunk, "min_settle_s": t_min}]
+    prev = None
+    while run.t < opts.max_settle:
+        est = run.t + 2 * chunk + T_win
+        t, Q, V = run.advance(chunk, "settling", est)
+        met, scale = _chunk_metric(run.model, system, t, Q, V, q0)
+        if prev is not None:
+            change = float(np.max(np.abs(met - prev) / scale))
+            history.append({"t_s": run.t, "max_rel_change": change})
+            if change < opts.settle_tol and run.t >= t_min:
+                return True, history
+        prev = met
+    return False, history
 
 
 def options_from_config(cfg, **kw) -> TransientOptions:

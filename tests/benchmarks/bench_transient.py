@@ -17,6 +17,45 @@ condensed case as a force user function called every Newton iteration instead of
 set in the prestep call (``build_exudyn(case_force=...)``).  On a loaded machine quote the
 CPU medians: wall time then includes waiting for a core.
 
+Measured history of the default run (``--periods 20 --repeat 5``, 2-core machine shared with
+other sessions, load average 1.7–2.0, which moves absolute times by ~1.5× between runs (solve_ivp
+itself: 220–330 µs per BDF step on the rigid case); medians of CPU time; scipy ``solve_ivp`` on the
+same equations, analytic Jacobian, rtol 1e-6, over the same simulated time):
+
+=====================  ===============================  =====================================
+model                  before (c392e44, 192 steps/T)    now (96 steps/T, prestep, condensed)
+=====================  ===============================  =====================================
+rigid case (43 DOFs)   160 µs/step; solve_ivp BDF 1.6×, 46–75 µs/step; BDF 5.2–6.3×,
+                       Radau 3.4× slower than Exudyn    Radau 12–13× slower
+coarse reduced case    5730 µs/step; BDF 1.1×,          127–207 µs/step; BDF 43–55×,
+(425 DOFs)             Radau 2.6×                       Radau 79–98×
+=====================  ===============================  =====================================
+
+Where it went: the case as an Exudyn ``ObjectGenericODE2`` (dense C from the isolator dashpots,
+arrow M) cost 95 % of the step (Exudyn multiplies its matrices as triplets and its LU fills the
+dense block); it is now condensed exactly inside the step (:class:`mbs.solvers.exudyn_model.CaseCondensation`,
+≈ 40 µs/step of numpy; Exudyn keeps the 14 bore DOFs).  The time-varying part is evaluated for 64
+steps at a time on Exudyn's step grid (:meth:`mbs.solvers.inertial.InertialModel.operator_values`, ≈ 8 µs per
+step) and set once per step as a linear element (``coupling="prestep"``: ≈ 10 µs for the two
+matrix containers, filled from sparse triplets prepared per 64-step block), and the condensed case
+is a linear element too (constant stiffness −H, its force vector set in the same prestep call from
+Exudyn's replicated u-predictor: ``case_force="linear"``; before, its force user function ran on
+every Newton call, ≈ 3 per step), so the Newton iterations (≈ 1.8 per step at rel. tolerance 3e-3,
+Jacobian built once per solve of 600 steps) run without Python; with tooth separation the force
+is evaluated per Newton call (≈ 5 µs crossing + 3 µs list-to-array + the product, 2.9 calls per
+step).  The issue's 40 µs/step is not reached: Exudyn's C++ step for 43 coordinates is ≈ 15–20 µs
+and the per-step Python (prestep call, operator block, two containers, the condensed case's
+≈ 40 µs of memory-bound numpy) adds 30–130 µs.  Same session, interleaved, 1920 steps, load ≈ 1.9:
+reduced case 189 → 167 µs/step CPU median (7 pairs), rigid case 79 → 77; the ≥ 10× over
+``solve_ivp`` is reached for the reduced case, and for the rigid case against Radau (BDF: 5–6×).
+
+Settings measured with this benchmark and against the exact periodic solution (rigid case, 40 mesh
+periods): ``coupling="prestep"`` is ~25 % faster than ``"force"`` on the rigid case;
+``newton_rel_tol = 3e-3`` keeps the differences at the discretisation floor (bearing RMS 1.2e-4, LSC
+5e-6, mesh force 6e-5 of its peak; 5.4e-5 at 1e-4) with 20 % fewer calls; ``newton_abs_tol = 1 N``
+moves results by 2e-6 relative; ``chunk_steps = 600`` instead of 3000 saves 0.3 Newton calls per
+step, and each restart (algorithmic accelerations reset) costs 6e-6 of the dynamic range over a run-up.
+
 ``--floor`` also times two lower bounds of THIS model in Exudyn (see :func:`floor_run`).  Measured
 2026-12-12 (``--periods 20 --repeat 5``, CPU medians, quiet machine): reduced case 107.9 µs/step, frozen
 operators with a no-op prestep 17.9, the same plus only the per-step API calls with ready data 30.4;

@@ -36,9 +36,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..coupling import rot
-from ..system import LinearSystem
-from .inertial_layout import CoordLayout, Element, elements, layout, nominal_speeds  # noqa: F401
+from ...system import LinearSystem
+from .batched import BatchedOperator
+from .layout import CoordLayout
 
 
 @dataclass
@@ -138,6 +138,7 @@ class InertialModel:
         self._out = np.zeros(ne)
         self._ku0 = self.k_mean - self.k_const
         self._t = math.nan
+        self._batched = None           # BatchedOperator, built on the first operator_values call
 
     @staticmethod
     def _monomials(c, s, w):
@@ -262,18 +263,6 @@ class InertialModel:
         out[:nu] = self._g - r[:nu] - self._M[nu:nu + nm, :nu].T @ Pu
         return out
 
-    def linear_operator(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(K_u, D_u, f_u) on the body block with force(t, q, q̇)[:nu] = f_u − K_u q − D_u q̇ (no tooth
-        separation): the same force as a time-varying linear element, for Exudyn's C++ residual."""
-        self._at(t)
-        nu, nm = self._nu, len(self.k_mean)
-        M = self._M
-        Win, Wd = M[nu:nu + nm, :nu], M[nu + nm:, :nu]
-        K = M[:nu, :nu] + Win.T @ (self._ku[:, None] * Win + self._cu[:, None] * Wd)
-        D = M[:nu, nu:] + Win.T @ (self._cu[:, None] * Win)
-        f = self._g - Win.T @ self._keps + K @ self._x0[:nu] + D @ self._x0[nu:]
-        return K, D, f
-
     def kin_array(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`kin` on an array of times."""
         t = np.asarray(t, float)
@@ -282,111 +271,14 @@ class InertialModel:
         s = np.array([self.speed_ratio(float(tk)) for tk in t]).reshape(-1, 2)
         return s[:, 0], s[:, 1]
 
-    # -- the same operator, batched on its sparsity pattern (for the Exudyn force) ---------------
-    def _pattern_setup(self):
-        """Sparsity of L = [K_u, D_u] and the maps that assemble it.  Fixed-frame meshes (constant coupling
-        vector, mean stiffness already in Ke) contribute Δk_j(t)·w_j w_jᵀ: a product with constant
-        matrices; the carrier-frame meshes (coupling vectors turning with the carrier) are outer products
-        of their few non-zero entries."""
-        nu, nm = self._nu, len(self.k_mean)
-        Mf = self._Mflat                       # (11, (nu + 2nm)·2nu): monomial coefficients
-        R = self._Mshape[1]
-        nz = np.abs(Mf).sum(axis=0) > 0
-        top = np.flatnonzero(nz[:nu * R])      # entries of [KR_in, CR_in]: same place in L
-        cols, fixed = [], []
-        for j in range(nm):
-            rw = (nu + j) * R + np.arange(nu)              # Win row j
-            rd = (nu + nm + j) * R + np.arange(nu)         # Wd row j
-            cols.append(np.flatnonzero(nz[rw] | nz[rd]))
-            fixed.append(not np.any(Mf[1:, rw]) and not np.any(Mf[:, rd]) and self.c_mesh[j] == self.c_const[j])
-        fixed = np.array(fixed, bool)
-        rot = np.flatnonzero(~fixed)
-        fix = np.flatnonzero(fixed)
-        P = max((len(cols[j]) for j in rot), default=1)
-        cidx = np.zeros((len(rot), P), int)
-        cmask = np.zeros((len(rot), P), bool)
-        for i, j in enumerate(rot):
-            c = cols[j]
-            cidx[i, :len(c)] = c
-            cmask[i, :len(c)] = True
-            cidx[i, len(c):] = c[0] if len(c) else 0
-        win_flat = ((nu + rot)[:, None] * R + cidx).ravel()
-        wd_flat = ((nu + nm + rot)[:, None] * R + cidx).ravel()
-        cm = cmask.ravel()
-        ra = np.repeat(cidx[:, :, None], P, axis=2).ravel()
-        cb = np.repeat(cidx[:, None, :], P, axis=1).ravel()
-        rot_row = np.concatenate([ra, ra])
-        rot_col = np.concatenate([cb, nu + cb])
-        # constant outer products of the fixed meshes
-        Wfix = Mf[0].reshape(self._Mshape)[nu + fix, :nu]                 # (nf, nu)
-        Ofix = Wfix[:, :, None] * Wfix[:, None, :]                         # (nf, nu, nu)
-        fr, fa, fb = np.nonzero(Ofix)
-        fix_pos = fa * (2 * nu) + fb
-        pattern = np.unique(np.concatenate([top, fix_pos, rot_row * (2 * nu) + rot_col]))
-        npat = len(pattern)
-        where = lambda pos: np.searchsorted(pattern, pos)
-        # linear features [1, mono (10), Δk of the fixed meshes] -> pattern values
-        nF = 11 + len(fix)
-        Cf = np.zeros((nF, npat))
-        Cf[:11, where(top)] = Mf[:, top]
-        np.add.at(Cf, (11 + fr, where(fix_pos)), Ofix[fr, fa, fb])
-        prow, pcol = pattern // (2 * nu), pattern % (2 * nu)
-        # L·x0 of the linear part, x0 = b6 @ X6: bilinear in (features, b6)
-        Cx = np.zeros((nF, 6, nu))
-        for k in range(6):
-            np.add.at(Cx[:, k, :].T, prow, (Cf * self._X6[k, pcol]).T)
-        self._op = dict(pattern=pattern, Cf=Cf, Cx=Cx.reshape(nF * 6, nu), fix=fix, rot=rot, P=P,
-                        Wfix=Wfix, win_coef=(Mf[0, win_flat] * cm, np.ascontiguousarray(Mf[1:, win_flat] * cm)),
-                        wd_coef=(Mf[0, wd_flat] * cm, np.ascontiguousarray(Mf[1:, wd_flat] * cm)),
-                        rot_pat=where(rot_row * (2 * nu) + rot_col), rot_row=rot_row, rot_col=rot_col,
-                        cidx=cidx.ravel())
-        self._op_pattern = pattern
-
     def operator_values(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The time-varying part as ``force(t_b, q, q̇)[:nu] = f[b] − L[b] @ [q[:nu]; q̇[:nu]]`` (no tooth
-        separation; L = [K_u, D_u] of :meth:`linear_operator`) for many instants at once, on the sparsity
-        pattern ``self._op_pattern`` (flat indices into (nu, 2nu)): (values (B, n_pattern), f (B, nu))."""
-        if not hasattr(self, "_op_pattern"):
-            self._pattern_setup()
-        op = self._op
-        t = np.atleast_1d(np.asarray(t, float))
-        B, nu, nm, P = len(t), self._nu, len(self.k_mean), op["P"]
-        s, sd = self.kin_array(t)
-        th = self.omega * s
-        c, sn = np.cos(th), np.sin(th)
-        w = self.omega * sd
-        one = np.ones(B)
-        mono = np.stack([one, c, sn, c * c, c * sn, sn * sn, w * c, w * sn, w * c * c, w * c * sn, w * sn * sn], axis=1)
-        b = np.stack([s, c - 1.0, sn, sd, -w * sn, w * c, one, c, sn], axis=1)
-        x0 = b[:, :6] @ self._X6
-        g = b @ self._G9
-        if self._F.size:
-            a = np.outer(s, self._F)
-            r = np.hstack([np.cos(a), np.sin(a)]) @ self._Zr.T
-            k = self.k_mean + r[:, :nm]
-            keps = k * r[:, nm:2 * nm] + self.c_mesh * (sd[:, None] * r[:, 2 * nm:])
-        else:
-            k, keps = np.broadcast_to(self.k_mean, (B, nm)), np.zeros((B, nm))
-        ku = k - self.k_const
-        fix, rot = op["fix"], op["rot"]
-        F = np.hstack([mono, ku[:, fix]])
-        vals = F @ op["Cf"]
-        Lx0 = (F[:, :, None] * b[:, None, :6]).reshape(B, -1) @ op["Cx"]
-        wk = keps[:, fix] @ op["Wfix"]
-        if len(rot):
-            c0, c1 = op["win_coef"]
-            win = (c0 + mono[:, 1:] @ c1).reshape(B, len(rot), P)
-            c0, c1 = op["wd_coef"]
-            wd = (c0 + mono[:, 1:] @ c1).reshape(B, len(rot), P)
-            kr = ku[:, rot][:, :, None]
-            cr = (self.c_mesh - self.c_const)[rot][None, :, None]
-            EK = win[:, :, :, None] * (kr * win + cr * wd)[:, :, None, :]
-            ED = cr[..., None] * win[:, :, :, None] * win[:, :, None, :]
-            src = np.hstack([EK.reshape(B, -1), ED.reshape(B, -1)])
-            vals += _batched_bincount(op["rot_pat"], src, len(op["pattern"]))
-            Lx0 += _batched_bincount(op["rot_row"], src * x0[:, op["rot_col"]], nu)
-            wk += _batched_bincount(op["cidx"], (win * keps[:, rot][:, :, None]).reshape(B, -1), nu)
-        return vals, g - wk + Lx0
+        separation; L = [K_u, D_u]) for many instants ``t`` [s] at once, on the sparsity pattern
+        ``self._op_pattern`` (flat indices into (nu, 2nu)): (values (B, n_pattern), f (B, nu))."""
+        if self._batched is None:
+            self._batched = BatchedOperator(self)
+            self._op_pattern = self._batched.pattern
+        return self._batched.values(t)
 
     def mesh_force(self, t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """Mesh forces P (n_mesh,) on linear coordinates (tooth separation applied if modelled)."""
@@ -415,135 +307,3 @@ class InertialModel:
     def total_force(self, t, qe, qe_t):
         """Everything but inertia: Fe − Ke qe − Ce q̇e + force (for scipy and checks)."""
         return self.Fe - self.Ke @ qe - self.Ce @ qe_t + self.force(t, qe, qe_t)
-
-
-def _batched_bincount(idx: np.ndarray, w: np.ndarray, n: int) -> np.ndarray:
-    """out[b, k] = Σ_{i: idx[i] = k} w[b, i] for every row b (one bincount for the batch)."""
-    B = w.shape[0]
-    full = (idx[None, :] + n * np.arange(B)[:, None]).ravel()
-    return np.bincount(full, weights=w.ravel(), minlength=B * n).reshape(B, n)
-
-
-def _const_in_inertial(el: Element, model_A, frames: np.ndarray, omega: float) -> tuple[bool, np.ndarray, np.ndarray, np.ndarray]:
-    """(is constant, K_in, C_in, F_in) of one element in Exudyn coordinates (checked at three angles)."""
-    def U_in(s):
-        U = el.U.copy()
-        if el.U.shape[0] == 2 and el.frame == "fixed":
-            rows = U[:, frames == 1]
-            U[:, frames == 1] = rot(omega * s) @ rows   # carrier-frame bodies seen from a fixed-frame element
-        return U @ model_A(s)
-
-    T = 2 * math.pi / omega if omega else 1.0
-    mats = []
-    for s in (0.0, 0.173 * T, 0.611 * T):
-        h = 1e-6 * T
-        Ui = U_in(s)
-        Ud = (U_in(s + h) - U_in(s - h)) / (2 * h)
-        mats.append((Ui.T @ el.K @ Ui + Ui.T @ el.C @ Ud, Ui.T @ el.C @ Ui, Ui.T @ el.K @ el.offset))
-    ok = True
-    for m in mats[1:]:
-        for a, b in zip(m, mats[0]):
-            scale = max(np.abs(b).max(), 1e-300)
-            if np.abs(a - b).max() > 1e-7 * scale:
-                ok = False
-    return ok, mats[0][0], mats[0][1], mats[0][2]
-
-
-def build_inertial_model(system: LinearSystem, contact_loss: bool = False, speed_ratio=None,
-                         carrier_bearings: str | None = None, all_in_user: bool = False) -> InertialModel:
-    """``carrier_bearings`` (None: the system's own law) ``"paper"`` applies fixed-frame elements to
-    carrier-frame coordinates as Eq. 5 does, ``"exact"`` with the exact law.
-    ``all_in_user`` routes every element through the Python force (tests: C++ and Python paths agree)."""
-    if carrier_bearings not in (None, "exact", "paper"):
-        raise ValueError(f"carrier_bearings: {carrier_bearings!r}; choose exact or paper")
-    tr = system.train
-    if tr is None:
-        raise ValueError("transient: the linear system carries no GearTrain (system.train is None)")
-    lay = layout(system)
-    n, ne, W_ = system.n, lay.ne, tr.carrier_speed
-    probe = InertialModel.__new__(InertialModel)
-    probe.system, probe.lay, probe.omega = system, lay, W_
-    probe._A0, probe._Ac, probe._As = (probe._A_part(0.0, False), probe._A_part(0.0, True),
-                                       probe._A_part(0.5 * math.pi, True))
-    A_of = probe.A
-    # frame flag of every linear DOF (1: carrier-frame body)
-    frames = np.zeros(n)
-    for b in tr.bodies:
-        if b.frame == "carrier":
-            for d in b.dofs:
-                frames[system.index(f"{b.name}.{d}")] = 1.0
-    Me = np.zeros((ne, ne))
-    for b in tr.bodies:
-        g = next(gr for gr in lay.groups if gr[0] == b.name)
-        idx = g[2]
-        if b.translation:
-            Me[idx[0], idx[0]] = Me[idx[1], idx[1]] = b.mass
-        if b.tilt:     # rigid3d: axial, tilt about H, tilt about V
-            Me[idx[2], idx[2]] = b.mass
-            Me[idx[3], idx[3]] = Me[idx[4], idx[4]] = b.inertia_transverse
-        if b.torsion:
-            Me[idx[-1], idx[-1]] = b.inertia
-    Ke, Ce, Fe = np.zeros((ne, ne)), np.zeros((ne, ne)), np.zeros(ne)
-    KR, CR, FR = np.zeros((n, n)), np.zeros((n, n)), np.zeros(n)
-    if tr.case is not None:
-        ci = lay.case_idx
-        Me[np.ix_(ci, ci)] += tr.case.M
-        Ke[np.ix_(ci, ci)] += tr.case.K
-        Ce[np.ix_(ci, ci)] += tr.case.C
-    # gravity along global −Y, load torques
-    for b in tr.bodies:
-        g = next(gr for gr in lay.groups if gr[0] == b.name)
-        if b.translation:
-            Fe[g[2][1]] -= b.mass * tr.gravity
-    for ld in tr.loads:
-        g = next(gr for gr in lay.groups if gr[0] == ld.body)
-        Fe[g[2][-1]] += ld.torque
-    if not tr.centrifugal:
-        # the linear model leaves the centrifugal force out (literature form, mbs.lumped): the inertial
-        # dynamics produce it, so cancel it here to integrate the same equations
-        for b in tr.bodies:
-            if b.frame == "carrier" and b.translation and np.any(b.center):
-                h, v = system.index(f"{b.name}.H"), system.index(f"{b.name}.V")
-                FR[[h, v]] -= rot(b.axis_angle).T @ (b.mass * W_ ** 2 * np.asarray(b.center, float))
-    mesh_names = [m.name for m in system.meshes]
-    k_const = np.zeros(len(mesh_names))
-    c_const = np.zeros(len(mesh_names))
-    split = {"constant": [], "rotating": []}
-    for el in elements(system, carrier_bearings):
-        ok, Kin, Cin, Fin = _const_in_inertial(el, A_of, frames, W_)
-        mismatched = el.U.shape[0] == 2 and el.frame == "fixed" and np.any(el.U[:, frames == 1])
-        if ok and not (all_in_user and not mismatched):
-            Ke += Kin
-            Ce += Cin
-            Fe += Fin
-            split["constant"].append(el.name)
-            if el.name in mesh_names:
-                j = mesh_names.index(el.name)
-                k_const[j], c_const[j] = el.K[0, 0], el.C[0, 0]
-            continue
-        if el.name in mesh_names:   # the whole mesh force of a rotating mesh is in force()
-            split["rotating"].append(el.name)
-            continue
-        if mismatched:
-            raise NotImplementedError(f"transient: element {el.name!r} is a fixed-frame element on a carrier-frame "
-                                      "body away from the centre; not supported")
-        KR += el.U.T @ el.K @ el.U
-        CR += el.U.T @ el.C @ el.U
-        FR += el.U.T @ el.K @ el.offset
-        split["rotating"].append(el.name)
-    ms = system.meshes
-    H = max((len(m.kappa) for m in ms), default=0)
-    kappa = np.zeros((len(ms), H), complex)
-    for j, m in enumerate(ms):
-        kappa[j, :len(m.kappa)] = m.kappa
-    ef, ea, ej = [], [], []
-    for j, m in enumerate(ms):
-        for f, a in zip(m.eps.freqs, m.eps.amps):
-            ef.append(f)
-            ea.append(a)
-            ej.append(j)
-    W = np.array([m.w for m in ms]).reshape(len(ms), n)
-    return InertialModel(system, lay, Me, Ke, Ce, Fe, KR, CR, FR, W, k_const, c_const,
-                         np.array([m.k_mean for m in ms]), np.array([m.c for m in ms]), kappa,
-                         np.array([m.f_mesh for m in ms]), np.array(ef, float), np.array(ea, complex),
-                         np.array(ej, int), W_, contact_loss, split, speed_ratio)
