@@ -245,7 +245,7 @@ class _ChunkedRun:
             n = max(opts.steps_per_sample, (n // opts.steps_per_sample) * opts.steps_per_sample) \
                 if n_total - done >= opts.steps_per_sample else n
             t0 = self.t
-            st = simulation_settings(h, n, t0, dt, opts.integrator, opts.rho_inf)
+            st = simulation_settings(h, n, t0, dt, opts.rho_inf)
             st.timeIntegration.newton.relativeTolerance = opts.newton_rel_tol
             st.timeIntegration.newton.absoluteTolerance = opts.newton_abs_tol
             solve_chunk(self.em, st, opts.integrator)
