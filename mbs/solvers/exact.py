@@ -98,19 +98,17 @@ class PeriodicSolution:
 
 
 def solve_periodic(system: LinearSystem, tol: float = 1e-9, prune: float = 1e-9, meshes: bool = True,
-                   bearings: bool = True, admit_iterations: int = 40, gmres_products: int = 600,
-                   max_iter: int | None = None) -> PeriodicSolution:
+                   bearings: bool = True, admit_iterations: int = 40, gmres_products: int = 600) -> PeriodicSolution:
     """Harmonic-balance solution of the LPTV system (:mod:`.harmonic`): lines admitted by fixed-point
     steps while any product line exceeds ``prune`` × the largest forcing (at most ``admit_iterations``
     steps), then GMRES on the frozen line set to a relative residual ``tol`` (at most ``gmres_products``
     operator products), with a final check that no line above the threshold is missing.  What the
     pruning leaves out is measured independently by the time-domain residual of the full LPTV equation
-    (``PeriodicSolution.residual``).  ``max_iter`` (deprecated name) caps the admission steps."""
+    (``PeriodicSolution.residual``)."""
     pm = PeriodicModel.of(system, meshes=meshes, bearings=bearings)
     F = system.forces + system.mesh_rhs_lines(None)
-    rounds = admit_iterations if max_iter is None else min(admit_iterations, max_iter)
     X, work, res = solve_harmonic_balance(pm, F, tol=tol, prune=prune, max_products=gmres_products,
-                                          admit_rounds=rounds)
+                                          admit_rounds=admit_iterations)
     if not res < tol:
         raise NotConverged(f"exact periodic solver: no convergence after {work['rounds']} admission steps and "
                            f"{work['products']} GMRES products (relative residual {res:.2e} > {tol:.0e}); check "

@@ -76,7 +76,7 @@ class InertialModel:
     n_calls: int = 0
 
     def __post_init__(self):
-        L, n, ne, nm = self.lay, self.system.n, self.lay.ne, len(self.k_mean)
+        L, ne, nm = self.lay, self.lay.ne, len(self.k_mean)
         self._A0 = self._A_part(0.0, rotating=False)
         self._Ac = self._A_part(0.0, rotating=True)
         self._As = self._A_part(0.5 * math.pi, rotating=True)
@@ -224,7 +224,7 @@ class InertialModel:
         if t == self._t:
             return
         s, sd = self.kin(t)
-        nu, nm = self._nu, len(self.k_mean)
+        nm = len(self.k_mean)
         th = self.omega * s
         c, sn = math.cos(th), math.sin(th)
         w = self.omega * sd
