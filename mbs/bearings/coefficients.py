@@ -14,7 +14,7 @@ from .short import short_bearing
 
 #: name -> theory ``f(sommerfeld, l_over_d, *, cavitation, grid, axial_grooves) -> DimensionlessCoefficients``
 #: in the load frame (S and L/D already checked > 0).  A new theory is one such function and one entry
-#: here; the config's ``bearings.theory`` choices are these keys (the first is listed first).
+#: here: the config's ``bearings.theory`` choices are these keys, in this order.
 THEORIES = {
     "finite": finite_bearing,
     "short": short_bearing,
