@@ -1,0 +1,24 @@
+"""User text files read with one-line errors."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from .units import ConfigError
+
+__all__ = ["read_text_file"]
+
+
+def read_text_file(path, field: str, what: str = "a TOML file") -> str:
+    """The text of a user file; missing, a directory, unreadable or not UTF-8 is a one-line ConfigError."""
+    p = Path(path)
+    if p.is_dir():
+        raise ConfigError(f"{field}: {str(p)!r} is a directory; give {what}")
+    if not p.is_file():
+        raise ConfigError(f"{field}: file {str(p)!r} does not exist")
+    try:
+        return p.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ConfigError(f"{field}: {p.name} is not UTF-8 text (byte 0x{e.object[e.start]:02x} at position "
+                          f"{e.start}); save it as UTF-8") from None
+    except OSError as e:
+        raise ConfigError(f"{field}: cannot read {str(p)!r} ({e.strerror or type(e).__name__})") from None

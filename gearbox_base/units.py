@@ -1,0 +1,129 @@
+"""Unit handling at the edges of the program.
+
+Inside the program every number is SI (m, kg, s, N, rad, Pa·s ...).  Users may
+write explicit unit strings in TOML files and on the command line, e.g.
+``"350 N/um"``, ``"3000 rpm"``, ``"20 deg"``; :func:`to_si` turns them into SI
+floats after checking the dimension.  A bare number is taken as already SI.
+"""
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import pint
+
+__all__ = ["ConfigError", "PlausibilityWarning", "SI_UNITS", "to_si"]
+
+
+class ConfigError(ValueError):
+    """A bad user input.  The message is one line naming the field."""
+
+
+class PlausibilityWarning(UserWarning):
+    """An accepted input outside the physically plausible range.  The message is one line naming the
+    field, the value and the plausible range."""
+
+
+@lru_cache(maxsize=1)
+def _registry() -> pint.UnitRegistry:
+    ureg = pint.UnitRegistry()
+    ureg.define("rpm = revolution / minute = r_per_min")
+    return ureg
+
+
+# Expected dimension name -> SI unit string.
+SI_UNITS: dict[str, str] = {
+    "length": "m",
+    "mass": "kg",
+    "time": "s",
+    "frequency": "Hz",
+    "angle": "rad",
+    "angular_velocity": "rad/s",
+    "force": "N",
+    "torque": "N*m",
+    "stiffness": "N/m",
+    "torsional_stiffness": "N*m/rad",
+    "damping": "N*s/m",
+    "torsional_damping": "N*m*s/rad",
+    "density": "kg/m**3",
+    "pressure": "Pa",
+    "viscosity": "Pa*s",
+    "kinematic_viscosity": "m**2/s",
+    "temperature": "degC",
+    "acceleration": "m/s**2",
+    "inertia": "kg*m**2",
+    "stiffness_per_width": "N/m**2",
+    "dimensionless": "",
+}
+
+
+def to_si(value, kind: str, field: str) -> float:
+    """Convert ``value`` (number or unit string) to an SI float of dimension ``kind``.
+
+    Parameters
+    ----------
+    value : float | int | str
+        A number (taken as SI), a bare number as text (also SI) or a string such as ``"350 N/um"``.
+    kind : str
+        A key of :data:`SI_UNITS`, the expected physical dimension.
+    field : str
+        Dotted name of the config field, used in error messages.
+    """
+    if isinstance(value, bool):
+        raise ConfigError(f"{field}: expected a number or a quantity string, got a boolean")
+    if isinstance(value, (int, float)):
+        x = float(value)
+    elif isinstance(value, str) and _is_number(value.strip()):
+        x = float(value)            # a bare number in text (e.g. from the command line) is SI, like a number
+    elif isinstance(value, str):
+        x = _parse(value, kind, field)
+    else:
+        raise ConfigError(f"{field}: expected a number or a quantity string like '350 N/um', got {type(value).__name__}")
+    if not math.isfinite(x):
+        raise ConfigError(f"{field}: must be a finite number, got {value!r}")
+    return x
+
+
+_ANGLE_WORDS = ("rad", "rev", "rpm", "r_per_min", "deg", "turn", "cycle")
+
+
+def _parse(text: str, kind: str, field: str) -> float:
+    ureg = _registry()
+    try:
+        parts = text.strip().split(None, 1)
+        if len(parts) == 2 and _is_number(parts[0]):
+            q = ureg.Quantity(float(parts[0]), parts[1])  # offset units (degC) need this form
+        else:
+            q = ureg.Quantity(text.strip())
+    except Exception:
+        raise ConfigError(f"{field}: cannot read {text!r} as a quantity (write e.g. '350 N/um')") from None
+    target = SI_UNITS[kind]
+    if kind == "temperature":
+        try:
+            return float(q.to("degC").magnitude)
+        except Exception:
+            raise ConfigError(f"{field}: {text!r} is not a temperature") from None
+    if not isinstance(q, pint.Quantity):  # plain number inside a string
+        return float(q)
+    try:
+        if kind == "dimensionless":
+            return float(q.to("dimensionless").magnitude)
+        if kind in ("angular_velocity", "frequency"):
+            # pint treats rad and rev as dimensionless, so "50 Hz" -> rad/s would give 50.
+            # Decide by the unit's name whether the user wrote an angle per time or cycles per time.
+            angular = any(t in str(q.units) for t in _ANGLE_WORDS)
+            per_s = float(q.to("1/s").magnitude)  # rad/s if angular, cycles/s otherwise
+            if kind == "angular_velocity":
+                return per_s if angular else 2.0 * math.pi * per_s
+            return per_s / (2.0 * math.pi) if angular else per_s
+        return float(q.to(target).magnitude)
+    except pint.DimensionalityError:
+        raise ConfigError(f"{field}: {text!r} has the wrong unit, expected a {kind.replace('_', ' ')} (SI: {target or '1'})") from None
+
+
+def _is_number(s: str) -> bool:
+    try:
+        float(s)
+        return True
+    except ValueError:
+        return False
