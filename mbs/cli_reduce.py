@@ -1,6 +1,7 @@
 """``gearbox reduce`` and ``gearbox cache`` (registered on the app of :mod:`mbs.cli`).
 
-Every option of the reduction is parsed and checked here before meshing starts.
+Every option of the reduction (:func:`reduced_case.pipeline.reduce_case`) is parsed and checked here
+before meshing starts, and forwarded.
 """
 from __future__ import annotations
 
@@ -9,6 +10,10 @@ from typing import Optional
 
 import typer
 
+from reduced_case.pipeline import reduce_case
+from reduced_case.seats import DEFAULT_C_RADIAL_NS_M, DEFAULT_K_RADIAL_N_M, DEFAULT_N_ISOLATORS, N_MAX, N_MIN
+
+from .budget import check_reduction_memory
 from .cli import OUT, app
 from .cli_io import check_out, guard
 from .cli_parse import Spec, parse_count, parse_quantity, parse_values
@@ -16,8 +21,8 @@ from .units import ConfigError
 
 MESH_SIZE = Spec("--mesh-size", "length", "m", 1.0, 0.0, None, lo_open=True)
 CUTOFF = Spec("--cutoff", "frequency", "Hz", 1.0, 0.0, 1e5, lo_open=True)
-COUNTS = Spec("--isolator-counts", None, "", 1.0, 3, 18, integer=True)
-N_ISOLATORS = Spec("--n-isolators", None, "", 1.0, 3, 18, integer=True)
+COUNTS = Spec("--isolator-counts", None, "", 1.0, N_MIN, N_MAX, integer=True)
+N_ISOLATORS = Spec("--n-isolators", None, "", 1.0, N_MIN, N_MAX, integer=True)
 K_RADIAL = Spec("--k-radial", "stiffness", "N/m", 1.0, 0.0, 1e12, lo_open=True)
 C_RADIAL = Spec("--c-radial", "damping", "N*s/m", 1.0, 0.0, 1e10)
 SOURCES = (".toml", ".msh", ".inp", ".npz")
@@ -42,11 +47,12 @@ def reduce(source: Optional[Path] = typer.Argument(None, help="geometry TOML (or
            cutoff: Optional[str] = typer.Option(None, help="superelement cutoff, e.g. '2917 Hz' (default 1.5 f1)"),
            isolator_counts: Optional[str] = typer.Option(None, help="isolator counts the shells get candidate seats "
                                                          "for, e.g. '3,6,9,12,15,18' (default 3..18)"),
-           n_isolators: int = typer.Option(18, help="isolators in the written superelement, one of the isolator counts"),
-           k_radial: str = typer.Option("7.3e6 N/m", help="radial isolator stiffness of the written superelement, "
-                                        "e.g. '350 N/um' (a bare number is N/m)"),
-           c_radial: str = typer.Option("6.6e5 N*s/m", help="radial isolator damping of the written superelement "
-                                        "(a bare number is N*s/m)")):
+           n_isolators: int = typer.Option(DEFAULT_N_ISOLATORS, help="isolators in the written superelement, one of "
+                                           "the isolator counts"),
+           k_radial: str = typer.Option(f"{DEFAULT_K_RADIAL_N_M:g} N/m", help="radial isolator stiffness of the written "
+                                        "superelement, e.g. '350 N/um' (a bare number is N/m)"),
+           c_radial: str = typer.Option(f"{DEFAULT_C_RADIAL_NS_M:g} N*s/m", help="radial isolator damping of the written "
+                                        "superelement (a bare number is N*s/m)")):
     """Mesh → FE matrices → Craig-Bampton reduced case file (reduced_case/)."""
     with guard():
         check_out(out)
@@ -59,9 +65,8 @@ def reduce(source: Optional[Path] = typer.Argument(None, help="geometry TOML (or
             raise ConfigError(f"--n-isolators: {n} is not one of --isolator-counts {counts}")
         k = parse_quantity(k_radial, K_RADIAL)
         c = parse_quantity(c_radial, C_RADIAL)
-        from reduced_case.cli import reduce_command
-        path = reduce_command(source, out, vtk=vtk, mesh_size_m=size, cutoff_Hz=cut, isolator_counts=counts,
-                              n_isolators=n, k_radial=k, c_radial=c)
+        path = reduce_case(source, out, vtk=vtk, mesh_size_m=size, cutoff_Hz=cut, isolator_counts=counts,
+                           n_isolators=n, k_radial=k, c_radial=c, check_memory=check_reduction_memory)
     typer.echo(f"wrote {path}")
 
 

@@ -15,14 +15,21 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import tempfile
 from pathlib import Path
 
-from mbs.units import ConfigError
+import numpy as np
+
+from gearbox_base.atomic import atomic_output
+from gearbox_base.units import ConfigError
 
 from . import fe
 from .geometry import CaseGeometry
-from .mesh_io import Mesh, load_npz, read_mesh
-from .substructure import DEFAULT_CUTOFF_HZ, LEVEL1_FACTOR, Layout, TwinLayerCase
+from .gmsh_case import build_mesh
+from .level1 import DEFAULT_CUTOFF_HZ, LEVEL1_FACTOR
+from .mesh_io import FEMesh, load_npz, read_mesh
+from .seats import DEFAULT_C_RADIAL_NS_M, DEFAULT_K_RADIAL_N_M, DEFAULT_N_ISOLATORS, Layout
+from .substructure import TwinLayerCase
 from .superelement import CaseSuperelement
 
 CODE_VERSION = "reduced_case-4"  # 4: margin-band modes converged to the superelement cutoff only; 3: foundation-force rows
@@ -39,7 +46,7 @@ def cache_dir(path=None) -> Path:
     return p
 
 
-def shells_key(mesh: Mesh, layout: Layout, cutoff_Hz: float, level1_factor: float, material=fe.STEEL) -> str:
+def shells_key(mesh: FEMesh, layout: Layout, cutoff_Hz: float, level1_factor: float, material=fe.STEEL) -> str:
     d = dict(mesh=mesh.content_hash(), layout=layout.to_dict(), cutoff=cutoff_Hz, l1=level1_factor,
              material=[material.E, material.nu, material.rho], code=CODE_VERSION)
     return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()
@@ -51,11 +58,7 @@ def default_geometry() -> CaseGeometry:
 
 def make_default_mesh(path: Path = DEFAULT_MESH, mesh_size: float = DEFAULT_MESH_SIZE, order: int = 2,
                       geometry: CaseGeometry | None = None, progress=None) -> Path:
-    """(Re)generate the default mesh as compact ``.npz`` (also usable for any size)."""
-    import tempfile
-
-    from .geometry import build_mesh
-
+    """(Re)generate the default mesh as compact ``.npz`` (also usable for any size, ``mesh_size`` in m)."""
     g = geometry or default_geometry()
     with tempfile.TemporaryDirectory() as td:
         msh = build_mesh(g, mesh_size, Path(td) / "case.msh", order=order, progress=progress)
@@ -63,7 +66,7 @@ def make_default_mesh(path: Path = DEFAULT_MESH, mesh_size: float = DEFAULT_MESH
     return mesh.save_npz(path)
 
 
-def shells_for_mesh(mesh: Mesh, layout: Layout, cutoff_Hz: float = DEFAULT_CUTOFF_HZ, level1_factor: float = LEVEL1_FACTOR,
+def shells_for_mesh(mesh: FEMesh, layout: Layout, cutoff_Hz: float = DEFAULT_CUTOFF_HZ, level1_factor: float = LEVEL1_FACTOR,
                     cache: str | os.PathLike | None = None, progress=None, use_cache: bool = True,
                     provenance: dict | None = None, keep_basis: bool = False) -> TwinLayerCase:
     """Level-1 shells of ``mesh`` (memoised in-process and cached on disk by content hash).
@@ -127,7 +130,8 @@ def geometry_shells(isolator_rows_x=(), cache: str | os.PathLike | None = None, 
     return shells_for_mesh(load_npz(mesh_path), Layout.from_geometry(g), cache=cache, progress=progress, provenance=prov)
 
 
-def default_case(n_isolators: int = 18, k_radial_N_m=7.3e6, c_radial_Ns_m=6.6e5, k_tangential_N_m=None,
+def default_case(n_isolators: int = DEFAULT_N_ISOLATORS, k_radial_N_m=DEFAULT_K_RADIAL_N_M,
+                 c_radial_Ns_m=DEFAULT_C_RADIAL_NS_M, k_tangential_N_m=None,
                  k_axial_N_m=None, c_tangential_Ns_m=None, c_axial_Ns_m=None, cutoff_Hz: float | None = None,
                  reduction: str = "craig-bampton", cache: str | os.PathLike | None = None,
                  seat_layout: str = "even") -> CaseSuperelement:
@@ -135,7 +139,7 @@ def default_case(n_isolators: int = 18, k_radial_N_m=7.3e6, c_radial_Ns_m=6.6e5,
 
     Stiffness/damping accept numbers (SI) or unit strings ("7.3e6 N/m", "73 N/um").
     ``None`` tangential/axial values equal the radial ones.  ``seat_layout``: the seat pattern
-    (``substructure.SEAT_PATTERNS``).  First call on a fresh clone reduces the committed coarse
+    (``seats.SEAT_PATTERNS``).  First call on a fresh clone reduces the committed coarse
     mesh (~1 min) and caches it; later calls take < 0.1 s.
     """
     return default_shells(cache=cache).with_isolators(n_isolators, k_radial_N_m, c_radial_Ns_m, k_tangential_N_m,
@@ -153,9 +157,6 @@ def load_superelement(path) -> CaseSuperelement:
 def package_default_shells() -> Path:
     """Write the default case's shells into the package data (``reduced_case/data/shells-<key16>.npz``,
     compressed), removing older ones; run after a change of the key (see the module docstring)."""
-    import numpy as np
-
-    from mbs.atomic import atomic_output
     case = default_shells()
     target = PACKAGE_DATA / f"shells-{case.content_hash[:16]}.npz"
     tmp_plain = cache_dir() / f"shells-{case.content_hash[:16]}.npz"

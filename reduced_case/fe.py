@@ -171,8 +171,7 @@ def node_pattern(elems: np.ndarray, n_nodes: int) -> tuple[sp.csr_matrix, np.nda
     """Node-to-node adjacency (CSR, sorted, both triangles) of the element connectivity -- the
     block pattern shared by K (3x3 blocks) and the scalar mass matrix -- and the position in it
     of every element node pair (a, b), (ne * nn * nn,) in element order.  One sort of the pair
-    keys ``a * n + b`` gives both (paper-scale inner shell, 18 M pairs: 1.95 s against 3.7 s for
-    a sparse-matrix pattern and a binary search per pair)."""
+    keys ``a * n + b`` gives both (faster than a sparse-matrix pattern and a binary search per pair)."""
     e64 = np.asarray(elems, np.int64)
     pair = (e64[:, :, None] * n_nodes + e64[:, None, :]).ravel()
     keys, pos = np.unique(pair, return_inverse=True)

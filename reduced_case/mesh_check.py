@@ -2,7 +2,8 @@
 
 meshio reports a bad file in many ways (its own ReadError, IndexError on an empty file, even
 ``sys.exit`` after printing to stdout); here each becomes one ConfigError naming the file and
-the problem.  Nothing in this module imports :mod:`.mesh_io`.
+the problem.  Nothing in this module imports :mod:`.mesh_io`.  meshio is imported where a file is
+read, on purpose: it is slow to import and most runs only load the committed ``.npz``.
 """
 from __future__ import annotations
 
@@ -13,7 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from mbs.units import ConfigError
+from gearbox_base.units import ConfigError
+
+from . import fe
 
 TET_TYPES = {"tetra": 4, "tetra10": 10}
 _ELEMENT = re.compile(r"^\s*\*\s*element\s*,(?P<params>.*)$", re.IGNORECASE)
@@ -92,7 +95,6 @@ class InvertedElements(ConfigError):
 def count_inverted(nodes: np.ndarray, elems: np.ndarray) -> int:
     """Elements with a non-positive Jacobian at a quadrature point of the stiffness rule (what the assembly
     refuses)."""
-    from . import fe
     nn = elems.shape[1]
     bad = np.zeros(len(elems), bool)
     for deg in ((2,) if nn == 10 else (1,)):

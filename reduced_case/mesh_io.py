@@ -1,6 +1,6 @@
 """Meshes with named groups: read/write, split into bodies, external import.
 
-A :class:`Mesh` holds node coordinates (m), one tetrahedron array per named volume
+A :class:`FEMesh` holds node coordinates (m), one tetrahedron array per named volume
 (Tet4 or Tet10, VTK/meshio node order) and one triangle array per named surface group.
 
 Group names the reduction needs (the "twin-layer convention"):
@@ -13,7 +13,9 @@ Group names the reduction needs (the "twin-layer convention"):
 Sources: gmsh ``.msh`` (physical groups by name), Abaqus ``.inp`` (element sets for the
 volumes, node or element sets for surfaces, via meshio), a compact ``.npz`` (the committed
 default) and STL surfaces (one watertight STL per body, volume-meshed by gmsh; surface
-groups then come from the geometric selection rule :func:`select_cylinder_faces`).
+groups then come from the geometric selection rule :func:`select_cylinder_faces`).  meshio,
+trimesh and gmsh are imported where they are used, on purpose: they are slow to import and most
+runs only load the committed ``.npz``.
 """
 from __future__ import annotations
 
@@ -25,15 +27,22 @@ from pathlib import Path
 
 import numpy as np
 
-from mbs.units import ConfigError
+from gearbox_base.atomic import atomic_output
+from gearbox_base.units import ConfigError
 
 from . import fe
+from .gmsh_case import gmsh_model
+from .mesh_check import InvertedElements, check_arrays, check_mesh_path, count_inverted, meshio_read, scan_inp
+from .npz import read_npz
 
 REQUIRED_VOLUMES = ("inner", "outer")
 
 
 @dataclass
-class Mesh:
+class FEMesh:
+    """A finite-element mesh with named groups: nodes (n, 3) [m], tetrahedra per volume, triangles
+    per surface, explicit node sets (node ids index ``nodes``)."""
+
     nodes: np.ndarray
     volumes: dict[str, np.ndarray]
     surfaces: dict[str, np.ndarray] = field(default_factory=dict)  # triangles (T3 or T6)
@@ -64,7 +73,7 @@ class Mesh:
                 h.update(np.ascontiguousarray(d[k], np.int64).tobytes())
         return h.hexdigest()
 
-    def body(self, name: str) -> tuple["Mesh", np.ndarray]:
+    def body(self, name: str) -> tuple["FEMesh", np.ndarray]:
         """Sub-mesh of volume ``name`` with compact node numbering, and the old node ids."""
         if name not in self.volumes:
             raise ConfigError(f"mesh: missing volume group {name!r}; the mesh has {sorted(self.volumes)}")
@@ -82,7 +91,7 @@ class Mesh:
             s = new[s]
             if (s >= 0).any():
                 nsets[k] = s[s >= 0]
-        return Mesh(self.nodes[used], {name: new[el]}, surfs, nsets), used
+        return FEMesh(self.nodes[used], {name: new[el]}, surfs, nsets), used
 
     # ------------------------------------------------------------------ compact npz
     def save_npz(self, path: str | os.PathLike) -> Path:
@@ -100,15 +109,12 @@ class Mesh:
 
 
 def _atomic_savez(path: Path, arrays: dict) -> None:
-    from mbs.atomic import atomic_output
     with atomic_output(path, ".tmp.npz") as tmp:
         np.savez_compressed(tmp, **arrays)
 
 
-def load_npz(path) -> Mesh:
-    """A mesh written by :meth:`Mesh.save_npz`; a broken or foreign file is a one-line ConfigError."""
-    from .mesh_check import check_arrays
-    from .npz import read_npz
+def load_npz(path) -> FEMesh:
+    """A mesh written by :meth:`FEMesh.save_npz`; a broken or foreign file is a one-line ConfigError."""
     name = Path(path).name
     d = read_npz(path, "mesh", (), "a mesh .npz (arrays nodes, vol:inner, vol:outer, surf:...)")
     if "nodes" not in d:
@@ -123,7 +129,7 @@ def load_npz(path) -> Mesh:
     except (TypeError, ValueError) as e:
         raise ConfigError(f"mesh: {name}: an array is not numeric ({e})") from None
     check_arrays(nodes, vols, name)
-    return Mesh(nodes, vols, surfs, nsets)
+    return FEMesh(nodes, vols, surfs, nsets)
 
 
 _T10_FACES = np.array([[0, 1, 2, 4, 5, 6], [0, 1, 3, 4, 8, 7], [0, 2, 3, 6, 9, 7], [1, 2, 3, 5, 9, 8]])
@@ -138,7 +144,7 @@ def boundary_faces(elems: np.ndarray) -> np.ndarray:
     return f[cnt[inv.ravel()] == 1]
 
 
-def surfaces_from_node_sets(mesh: "Mesh") -> None:
+def surfaces_from_node_sets(mesh: "FEMesh") -> None:
     """Selection rule for meshes that name surfaces by node sets only (Abaqus NSET):
     a group's surface = boundary faces whose nodes all belong to the set."""
     allb = np.vstack([boundary_faces(e) for e in mesh.volumes.values()])
@@ -153,8 +159,7 @@ def surfaces_from_node_sets(mesh: "Mesh") -> None:
 
 
 # ---------------------------------------------------------------------- meshio-based reading
-def _from_meshio(m, source: str) -> Mesh:
-    from .mesh_check import InvertedElements, check_arrays, count_inverted
+def _from_meshio(m, source: str) -> FEMesh:
     nodes = np.asarray(m.points, float)
     if nodes.ndim != 2 or len(nodes) == 0:
         raise ConfigError(f"mesh: {source} has no nodes")
@@ -188,15 +193,13 @@ def _from_meshio(m, source: str) -> Mesh:
             n_bad = count_inverted(nodes, volumes[k])
             if n_bad:
                 raise InvertedElements(source, n_bad, len(volumes[k]))
-    mesh = Mesh(nodes, volumes, {k: np.vstack(v).astype(np.int64) for k, v in surfs.items()}, nsets)
+    mesh = FEMesh(nodes, volumes, {k: np.vstack(v).astype(np.int64) for k, v in surfs.items()}, nsets)
     surfaces_from_node_sets(mesh)
     return mesh
 
 
-def read_mesh(path: str | os.PathLike) -> Mesh:
+def read_mesh(path: str | os.PathLike) -> FEMesh:
     """Read ``.npz`` (own format), ``.msh`` (gmsh) or ``.inp`` (Abaqus) with named groups."""
-    from .mesh_check import check_mesh_path, meshio_read, scan_inp
-
     path = check_mesh_path(Path(path), (".npz", ".msh", ".inp", ".stl"))
     suf = path.suffix.lower()
     if suf == ".npz":
@@ -210,7 +213,7 @@ def read_mesh(path: str | os.PathLike) -> Mesh:
     raise ConfigError(f"mesh: unknown file type {suf!r}; allowed .npz, .msh, .inp, .stl")
 
 
-def write_inp(mesh: Mesh, path) -> Path:
+def write_inp(mesh: FEMesh, path) -> Path:
     """Abaqus ``.inp`` with element sets for volumes and node sets for surfaces (meshio)."""
     import meshio
 
@@ -271,8 +274,6 @@ def stl_volume_mesh(path, mesh_size: float, order: int = 2, scale: float = 1.0) 
     if not (mesh_size > 0):
         raise ConfigError(f"mesh_size: must be > 0 m, got {mesh_size!r}")
     tm = check_stl(path)
-    from .geometry import gmsh_model
-
     with gmsh_model("stl"):
         with tempfile.TemporaryDirectory() as td:
             p = Path(td) / "s.stl"
@@ -307,8 +308,8 @@ def stl_volume_mesh(path, mesh_size: float, order: int = 2, scale: float = 1.0) 
     return nodes, fe.check_orientation(nodes, tets), tris
 
 
-def import_stl(inner, outer, groups: dict, mesh_size: float, order: int = 2, scale: float = 1.0, tol: float | None = None) -> Mesh:
-    """Two watertight STL bodies -> :class:`Mesh` with the twin-layer groups.
+def import_stl(inner, outer, groups: dict, mesh_size: float, order: int = 2, scale: float = 1.0, tol: float | None = None) -> FEMesh:
+    """Two watertight STL bodies -> :class:`FEMesh` with the twin-layer groups.
 
     ``groups`` maps each surface group name to a cylinder selector
     ``{"centre": (x,y,z), "axis": (ax,ay,az), "radius": r, "half_length": h}`` (m, after
@@ -341,8 +342,5 @@ def import_stl(inner, outer, groups: dict, mesh_size: float, order: int = 2, sca
         if len(f) == 0:
             raise ConfigError(f"groups.{gname}: the selection rule found no boundary faces on body {body!r}")
         surfs[gname] = f
-    return Mesh(nodes, vols, surfs)
+    return FEMesh(nodes, vols, surfs)
 
-
-def mesh_from_gmsh_file(path) -> Mesh:
-    return read_mesh(path)

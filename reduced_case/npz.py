@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mbs.units import ConfigError
+from gearbox_base.units import ConfigError
 
 
 def read_npz(path, field: str, required: tuple[str, ...], what: str) -> dict[str, np.ndarray]:

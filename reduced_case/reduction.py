@@ -8,8 +8,7 @@ clamped body to a unit force on the seat functional ``W`` minus its modal part (
 Rubin).  With those the reduced body is statically exact for any spring attached to the
 seats, so isolators can be added later at the reduced level (two-level substructuring).
 
-The seat functionals are RBE3-like: the seat displacement is the area-weighted mean of the
-translations of the seat-patch nodes, so patches may overlap and add no stiffness.
+The RBE2 maps and seat functionals are in :mod:`.interfaces`.
 """
 from __future__ import annotations
 
@@ -19,66 +18,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
+from scipy.linalg import get_blas_funcs
 
-from mbs.units import ConfigError
+from gearbox_base.units import ConfigError
 
-from . import fe
-from .solvers import SPDSolver, SingularStiffness, _blas_threads, lowest_modes, parallel, pardiso_threads
+from .interfaces import rbe2_map
+from .linalg import SPDSolver, SingularStiffness, blas_threads, lowest_modes, parallel, pardiso_threads
 
 DOF_SUFFIX = ("X", "Y", "Z", "RX", "RY", "RZ")
-
-
-def rbe2_map(slave_xyz: np.ndarray, master_xyz: np.ndarray) -> np.ndarray:
-    """(3 n_slave, 6): slave translations from master translation + small rotation."""
-    return fe.rigid_body_modes(slave_xyz, ref=master_xyz)
-
-
-def surface_node_weights(nodes: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Consistent nodal weights of a uniform unit pressure over triangles (T3 or T6).
-
-    T6 (straight sides): corners 0, mid-edges area/3; T3: area/3 each.  Returns (node ids, w).
-    """
-    X = nodes[faces[:, :3]]
-    area = 0.5 * np.linalg.norm(np.cross(X[:, 1] - X[:, 0], X[:, 2] - X[:, 0]), axis=1)
-    if faces.shape[1] == 6:
-        ids = faces[:, 3:].ravel()
-    else:
-        ids = faces[:, :3].ravel()
-    w = np.repeat(area / 3, 3)
-    u, inv = np.unique(ids, return_inverse=True)
-    return u, np.bincount(inv, w)
-
-
-def seat_patch_faces(nodes, faces, centre_x, angle, radius, patch_radius) -> np.ndarray:
-    """Faces of a cylindrical seat surface inside a disc of ``patch_radius`` (in unrolled
-    (x, arc) coordinates) around the seat centre at (``centre_x``, ``angle``)."""
-    c = nodes[faces[:, :3]].mean(axis=1)
-    th = np.arctan2(c[:, 1], c[:, 2])
-    dth = np.angle(np.exp(1j * (th - angle)))
-    d = np.hypot(c[:, 0] - centre_x, radius * dth)
-    sel = d <= patch_radius
-    if sel.sum() < 3:  # mesh coarser than the seat: take the nearest faces
-        sel = np.zeros(len(faces), bool)
-        sel[np.argsort(d)[:3]] = True
-    return faces[sel]
-
-
-def seat_functionals(nodes, faces, seats, radius, patch_radius, n_dof) -> sp.csr_matrix:
-    """(3 n_seat, n_dof): rows give the x, y, z mean translation of each seat patch.
-
-    ``seats`` is a sequence of (x, angle)."""
-    rows, cols, vals = [], [], []
-    for s, (x, ang) in enumerate(seats):
-        f = seat_patch_faces(nodes, faces, x, ang, radius, patch_radius)
-        ids, w = surface_node_weights(nodes, f)
-        keep = w > 0
-        ids, w = ids[keep], w[keep] / w[keep].sum()
-        for d in range(3):
-            rows.append(np.full(len(ids), 3 * s + d))
-            cols.append(3 * ids + d)
-            vals.append(w)
-    return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                         shape=(3 * len(seats), n_dof))
 
 
 @dataclass
@@ -142,10 +89,10 @@ def residual_static(KinvF: np.ndarray, F, Phi: np.ndarray, lam: np.ndarray) -> n
     C = np.asarray(PtF) / lam[:, None]
     # all cores for the large (FE-level) case, called between PARDISO solves, never during one;
     # the level-2 calls are small and must not pay threadpoolctl's ~ms
-    with _blas_threads() if KinvF.shape[0] > 50_000 else contextlib.nullcontext():
+    with blas_threads() if KinvF.shape[0] > 50_000 else contextlib.nullcontext():
         if KinvF.flags.f_contiguous and KinvF.ndim == 2:
             # a Fortran-ordered block (the seat modes): subtract in its own layout, (Φ C)ᵀ = Cᵀ Φᵀ
-            # (the row-major product subtracted across the layouts cost 7.8 s at paper scale)
+            # (the row-major product subtracted across the layouts is far slower at paper scale)
             KT = KinvF.T
             for r in range(0, KinvF.shape[0], _ROW_BLOCK):
                 KT[:, r:r + _ROW_BLOCK] -= C.T @ Phi[r:r + _ROW_BLOCK].T
@@ -157,8 +104,6 @@ def residual_static(KinvF: np.ndarray, F, Phi: np.ndarray, lam: np.ndarray) -> n
 
 def _unit_columns(X: np.ndarray) -> None:
     """Scale every column of X to unit length in place (BLAS nrm2 per column: no squared copy)."""
-    from scipy.linalg import get_blas_funcs
-
     nrm2 = get_blas_funcs("nrm2", (X,))
     for j in range(X.shape[1]):
         X[:, j] /= nrm2(X[:, j]) + 1e-300
@@ -171,7 +116,7 @@ class Matrices(list):
 
 
 def craig_bampton(*args, **kw):
-    """Reduce one body (see :func:`_craig_bampton`), under :func:`~reduced_case.solvers.pardiso_threads`."""
+    """Reduce one body (see :func:`_craig_bampton`), under :func:`~reduced_case.linalg.pardiso_threads`."""
     with pardiso_threads():
         return _craig_bampton(*args, **kw)
 
@@ -182,8 +127,9 @@ def _craig_bampton(K: sp.csr_matrix, M: sp.csr_matrix, nodes: np.ndarray, master
                   progress=None, full_matrices: bool = False, inertia_modes: bool = True,
                   f_converge: float | None = None):
     """Reduce one body.  See module docstring.  ``progress(phase, info)`` reports phases.
-    ``f_converge`` [Hz]: the fixed-interface modes are converged up to it only; those between it
-    and ``f_cut`` are kept as they stand (see :func:`~reduced_case.solvers.lowest_modes`).
+    ``f_cut`` [Hz]: fixed-interface modes kept up to it; ``f_converge`` [Hz]: they are converged up
+    to it only, those between it and ``f_cut`` are kept as they stand (see
+    :func:`~reduced_case.linalg.lowest_modes`).
 
     With ``full_matrices`` also returns the unreduced master-level (K, M) (sparse, on
     [master DOFs | interior DOFs]) for validation.
@@ -199,6 +145,60 @@ def _craig_bampton(K: sp.csr_matrix, M: sp.csr_matrix, nodes: np.ndarray, master
     tm = {}
     if isinstance(K, Matrices):
         K, M = K.pop(0), K.pop(0)
+    part = _partition(K, M, nodes, masters, fixed_nodes, name, full_matrices)
+    del K, M                  # the full matrices go before the factorisation
+    tm["partition"] = time.perf_counter() - t0
+    solver = _factorise(part, name, tm, progress)
+    Psi, freqs, Phi, Y = _interior_modes(part, solver, f_cut, f_converge, inertia_modes, tm, progress)
+    Wi = W[:, part.interior] if W is not None else None
+    if progress and W is not None and attachment:
+        progress("attachment_modes", dict(n=W.shape[0]))
+    t = time.perf_counter()
+    G = _seat_modes(Wi, solver, Phi, freqs) if W is not None and attachment else np.zeros((len(part.interior), 0))
+    tm["attachment_modes"] = time.perf_counter() - t
+    solver.free()
+    G = np.ascontiguousarray(G, dtype=np.float64)        # row-major double for the projections
+    if progress:
+        progress("projection", dict(n_basis=Psi.shape[1] + Phi.shape[1] + Y.shape[1] + G.shape[1]))
+    t = time.perf_counter()
+    V = [Psi, Phi, Y, G]                  # the interior basis, kept as blocks (no stacked copy)
+    Kr, Mr, S, FK, FM, inertia = _project(part, V, Wi)
+    n_phi, n_y, n_g = Phi.shape[1], Y.shape[1], G.shape[1]
+    V = np.hstack(V) if keep_basis else None
+    del Psi, Phi, Y, G
+    tm["projection"] = time.perf_counter() - t
+    tm["total"] = time.perf_counter() - t0
+    rb = ReducedBody(M=Mr, K=Kr, S=np.asarray(S), n_master_dof=part.nb, n_modes=n_phi + n_y, n_attach=n_g,
+                     mode_freqs_Hz=freqs, master_names=tuple(m.name for m in masters),
+                     master_xyz=np.array([m.xyz for m in masters]).reshape(-1, 3), timings=tm,
+                     basis=V, interior=part.interior if keep_basis else None,
+                     slave_maps=part.slave_maps if keep_basis else None, foundation_K=FK, foundation_M=FM,
+                     inertia=inertia)
+    if full_matrices:
+        return rb, part.full
+    return rb
+
+
+@dataclass
+class _Partition:
+    """One body's matrices split into interior (i) and RBE2 master (s: slaves through R) parts,
+    with the recovery rows taken before the full matrices go."""
+
+    interior: np.ndarray            # interior DOFs (neither fixed nor bore slaves)
+    nb: int                         # master DOFs (6 per master)
+    slave_maps: list                # per master: (slave DOFs, R (3 n_slave, 6))
+    K_ii: sp.csr_matrix
+    M_ii: sp.csr_matrix
+    K_is: np.ndarray | None         # (n_i, nb) interior-master coupling through R
+    M_is: np.ndarray | None
+    K_ss: np.ndarray | None         # (nb, nb)
+    M_ss: np.ndarray | None
+    support_rows: tuple | None      # (K, M) force-ON-the-supports rows, bodies with fixed DOFs
+    inertia_rows: sp.csc_matrix
+    full: tuple | None              # the unreduced master-level (K, M), with full_matrices
+
+
+def _partition(K, M, nodes, masters, fixed_nodes, name: str, full_matrices: bool) -> _Partition:
     ndof = K.shape[0]
     is_dep = np.zeros(ndof, bool)
     fixed_dofs = (3 * np.asarray(fixed_nodes, np.int64)[:, None] + np.arange(3)).ravel()
@@ -217,6 +217,7 @@ def _craig_bampton(K: sp.csr_matrix, M: sp.csr_matrix, nodes: np.ndarray, master
     K_i, M_i = K[interior], M[interior]
     K_ii = K_i[:, interior].tocsr()
     M_ii = M_i[:, interior].tocsr()
+    K_is = M_is = K_ss = M_ss = None
     if nb:
         sl = np.concatenate([s for s, _ in slave_maps])
         R = sp.block_diag([sp.csr_matrix(r) for _, r in slave_maps], format="csr")
@@ -230,111 +231,106 @@ def _craig_bampton(K: sp.csr_matrix, M: sp.csr_matrix, nodes: np.ndarray, master
     # r_f = K_fa u_a + M_fa u_a'' (u_f = 0, no load at f); the force ON the supports is -r_f
     support_rows = (_direction_sum(K, fixed_dofs, -1.0), _direction_sum(M, fixed_dofs, -1.0)) if len(fixed_dofs) else None
     inertia_rows = _direction_sum(M, None, 1.0)
+    full = None
     if full_matrices:
         if nb:
-            Kf = sp.bmat([[sp.csr_matrix(K_ss), sp.csr_matrix(K_is).T], [sp.csr_matrix(K_is), K_ii]], format="csr")
-            Mf = sp.bmat([[sp.csr_matrix(M_ss), sp.csr_matrix(M_is).T], [sp.csr_matrix(M_is), M_ii]], format="csr")
+            full = (sp.bmat([[sp.csr_matrix(K_ss), sp.csr_matrix(K_is).T], [sp.csr_matrix(K_is), K_ii]], format="csr"),
+                    sp.bmat([[sp.csr_matrix(M_ss), sp.csr_matrix(M_is).T], [sp.csr_matrix(M_is), M_ii]], format="csr"))
         else:
-            Kf, Mf = K_ii, M_ii
-    del K, M
-    tm["partition"] = time.perf_counter() - t0
+            full = (K_ii, M_ii)
+    return _Partition(interior, nb, slave_maps, K_ii, M_ii, K_is, M_is, K_ss, M_ss, support_rows, inertia_rows, full)
+
+
+def _factorise(part: _Partition, name: str, tm: dict, progress) -> SPDSolver:
+    """The kept factor of the fixed-interface stiffness K_ii."""
     if progress:
-        progress("factorise", dict(n=len(interior)))
+        progress("factorise", dict(n=len(part.interior)))
     t = time.perf_counter()
-    solver = SPDSolver(K_ii, name=f"{name} stiffness (fixed interface)")
+    solver = SPDSolver(part.K_ii, name=f"{name} stiffness (fixed interface)")
     tm["factorise"] = time.perf_counter() - t
     if progress:
         progress("factorised", dict(out_of_core=solver.out_of_core, factor_GB=round(solver.factor_bytes / 1e9, 2),
                                     precision=solver.precision,
                                     **({"solve_error": float(f"{solver.solve_error:.1e}")} if not solver.exact else {}),
                                     **({"note": solver.precision_note} if solver.precision_note else {})))
+    return solver
+
+
+def _interior_modes(part: _Partition, solver: SPDSolver, f_cut, f_converge, inertia_modes: bool, tm: dict, progress):
+    """Static constraint modes Psi, fixed-interface modes (frequencies [Hz], Phi) below ``f_cut``
+    and the second-order constraint modes Y."""
+    n_i, nb = len(part.interior), part.nb
     t = time.perf_counter()
-    Psi = -solver.solve(K_is) if nb else np.zeros((len(interior), 0))
+    Psi = -solver.solve(part.K_is) if nb else np.zeros((n_i, 0))
     tm["constraint_modes"] = time.perf_counter() - t
     if progress:
         progress("eigen", dict(f_cut=f_cut))
     t = time.perf_counter()
     if f_cut > 0:
         it = (lambda m, info: progress("eigen_iteration", dict(info, basis=m))) if progress else None
-        freqs, Phi = lowest_modes(K_ii, M_ii, solver, f_cut, progress=it, f_converge=f_converge)
+        freqs, Phi = lowest_modes(part.K_ii, part.M_ii, solver, f_cut, progress=it, f_converge=f_converge)
     else:
-        freqs, Phi = np.zeros(0), np.zeros((len(interior), 0))
+        freqs, Phi = np.zeros(0), np.zeros((n_i, 0))
     tm["eigen"] = time.perf_counter() - t
     t = time.perf_counter()
-    lam = (2 * np.pi * freqs) ** 2
     if inertia_modes and nb:
         # second-order constraint modes: static interior response to the inertia loads of
         # unit master accelerations, minus its modal part (converges CB much faster for
         # the RBE2 bores, whose local deformation the retained modes capture poorly)
-        F = parallel(M_ii) @ Psi + M_is          # (MKL's spmm: its own threads)
-        Y = residual_static(solver.solve(F), F, Phi, lam)
+        F = parallel(part.M_ii) @ Psi + part.M_is          # (MKL's spmm: its own threads)
+        Y = residual_static(solver.solve(F), F, Phi, (2 * np.pi * freqs) ** 2)
         _unit_columns(Y)
     else:
-        Y = np.zeros((len(interior), 0))
+        Y = np.zeros((n_i, 0))
     tm["inertia_modes"] = time.perf_counter() - t
-    if progress and W is not None and attachment:
-        progress("attachment_modes", dict(n=W.shape[0]))
-    t = time.perf_counter()
-    Wi = W[:, interior] if W is not None else None
-    if W is not None and attachment:
-        # one column block at a time: the dense seat loads, their solves and PARDISO's
-        # Fortran copies never exist for all seats at once (paper-scale meshes)
-        WT = Wi.T.tocsc()
-        # kept in float32 while the factor is alive when the solves are single-precision anyway
-        # (rounding 6e-8 << their 1e-4), back to double once it is freed: 2 GB less at the
-        # paper-scale outer shell's peak (factor + seat modes)
-        # Fortran-ordered, so that PARDISO writes each block's solution straight into it: blocks
-        # of _SOLVE_BLOCK columns (fewer solve calls, each of which reads the whole factor) at the
-        # memory of one dense right-hand side block
-        G = np.empty((len(interior), WT.shape[1]), np.float64 if solver.exact else np.float32, order="F")
-        for s in range(0, WT.shape[1], _SOLVE_BLOCK):
-            c = slice(s, min(s + _SOLVE_BLOCK, WT.shape[1]))
-            _unit_columns(residual_static(solver.solve(WT[:, c], out=G[:, c]), WT[:, c], Phi, lam))   # (conditioning)
-        del WT
-    else:
-        G = np.zeros((len(interior), 0))
-    tm["attachment_modes"] = time.perf_counter() - t
-    solver.free()
-    G = np.ascontiguousarray(G, dtype=np.float64)        # row-major double for the projections
-    if progress:
-        progress("projection", dict(n_basis=Psi.shape[1] + Phi.shape[1] + Y.shape[1] + G.shape[1]))
-    t = time.perf_counter()
-    V = [Psi, Phi, Y, G]                  # the interior basis, kept as blocks (no stacked copy)
-    Kr = _gram(parallel(K_ii), V)
-    Mr = _gram(parallel(M_ii), V)
+    return Psi, freqs, Phi, Y
+
+
+def _seat_modes(Wi, solver: SPDSolver, Phi, freqs) -> np.ndarray:
+    """Residual attachment modes of the seat functionals ``Wi`` (on the interior), unit columns.
+
+    One column block at a time: the dense seat loads, their solves and PARDISO's Fortran copies
+    never exist for all seats at once (paper-scale meshes).  Kept in float32 while the factor is
+    alive when the solves are single-precision anyway (rounding 6e-8 << their 1e-4; the caller
+    returns to double once the factor is freed), Fortran-ordered so that PARDISO writes each
+    block's solution straight into it: blocks of _SOLVE_BLOCK columns (fewer solve calls, each of
+    which reads the whole factor) at the memory of one dense right-hand side block."""
+    lam = (2 * np.pi * freqs) ** 2
+    WT = Wi.T.tocsc()
+    G = np.empty((Wi.shape[1], WT.shape[1]), np.float64 if solver.exact else np.float32, order="F")
+    for s in range(0, WT.shape[1], _SOLVE_BLOCK):
+        c = slice(s, min(s + _SOLVE_BLOCK, WT.shape[1]))
+        _unit_columns(residual_static(solver.solve(WT[:, c], out=G[:, c]), WT[:, c], Phi, lam))   # (conditioning)
+    return G
+
+
+def _project(part: _Partition, V: list[np.ndarray], Wi):
+    """Reduced K, M, seat rows S and the recovery rows (support F_K, F_M or None; inertia) on
+    [masters | interior basis blocks V]."""
+    nb = part.nb
+    Kr = _gram(parallel(part.K_ii), V)
+    Mr = _gram(parallel(part.M_ii), V)
     if nb:
-        KisV = np.hstack([K_is.T @ B for B in V])
-        MisV = np.hstack([M_is.T @ B for B in V])
+        KisV = np.hstack([part.K_is.T @ B for B in V])
+        MisV = np.hstack([part.M_is.T @ B for B in V])
         Kr[:nb] += KisV
         Kr[:, :nb] += KisV.T
-        Kr[:nb, :nb] += K_ss
+        Kr[:nb, :nb] += part.K_ss
         Mr[:nb] += MisV
         Mr[:, :nb] += MisV.T
-        Mr[:nb, :nb] += M_ss
+        Mr[:nb, :nb] += part.M_ss
     Kr = 0.5 * (Kr + Kr.T)
     Mr = 0.5 * (Mr + Mr.T)
     S = np.hstack([Wi @ B for B in V]) if Wi is not None else np.zeros((0, sum(B.shape[1] for B in V)))
     FK = FM = None
-    if support_rows is not None:      # force ON the supports in global X, Y, Z (see docstring)
-        FK, FM = (_rows_times_basis(d, interior, V, slave_maps) for d in support_rows)
-    inertia = _rows_times_basis(inertia_rows, interior, V, slave_maps)
-    n_phi, n_y, n_g = Phi.shape[1], Y.shape[1], G.shape[1]
-    V = np.hstack(V) if keep_basis else None
-    del Psi, Phi, Y, G
-    tm["projection"] = time.perf_counter() - t
-    tm["total"] = time.perf_counter() - t0
-    rb = ReducedBody(M=Mr, K=Kr, S=np.asarray(S), n_master_dof=nb, n_modes=n_phi + n_y, n_attach=n_g,
-                     mode_freqs_Hz=freqs, master_names=tuple(m.name for m in masters),
-                     master_xyz=np.array([m.xyz for m in masters]).reshape(-1, 3), timings=tm,
-                     basis=V, interior=interior if keep_basis else None,
-                     slave_maps=slave_maps if keep_basis else None, foundation_K=FK, foundation_M=FM, inertia=inertia)
-    if full_matrices:
-        return rb, (Kf, Mf)
-    return rb
+    if part.support_rows is not None:      # force ON the supports in global X, Y, Z (see _craig_bampton)
+        FK, FM = (_rows_times_basis(d, part.interior, V, part.slave_maps) for d in part.support_rows)
+    inertia = _rows_times_basis(part.inertia_rows, part.interior, V, part.slave_maps)
+    return Kr, Mr, S, FK, FM, inertia
 
 
 _COLUMN_BLOCK = 64   # columns of a dense interior block handled at once (memory at paper scale)
-_SOLVE_BLOCK = 128   # seat loads per solve (0.94 M DOF, 256 loads: 12.6 s in blocks of 128, 14.9 s in 64)
+_SOLVE_BLOCK = 128   # seat loads per solve (fewer calls against the memory of one block)
 _ROW_BLOCK = 65536   # rows of a dense update handled at once
 
 
@@ -344,7 +340,7 @@ def _gram(A, V: list[np.ndarray]) -> np.ndarray:
     sizes = [B.shape[1] for B in V]
     off = np.concatenate([[0], np.cumsum(sizes)])
     out = np.empty((off[-1], off[-1]))
-    with _blas_threads():     # no PARDISO call runs meanwhile
+    with blas_threads():     # no PARDISO call runs meanwhile
         for j, Bj in enumerate(V):
             for s in range(0, sizes[j], _COLUMN_BLOCK):
                 c = slice(s, min(s + _COLUMN_BLOCK, sizes[j]))

@@ -33,12 +33,18 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import scipy.linalg as sla
+
+from gearbox_base.atomic import atomic_output
+from gearbox_base.units import ConfigError
+
+from .npz import check_matrix, read_npz
 
 
 class _LazyFrequencies:
     """Data descriptor behind ``CaseSuperelement.frequencies_Hz``: the fixed-feet natural
     frequencies [Hz] are computed from (K, M) on first access unless given (a dense generalised
-    eigen solve, ~10-30 ms at 328 DOF, that most users of a superelement never need)."""
+    eigen solve that most users of a superelement never need)."""
 
     def __set_name__(self, owner, name):
         self.attr = "_" + name
@@ -48,8 +54,6 @@ class _LazyFrequencies:
             return None  # the dataclass default: "not given"
         v = obj.__dict__.get(self.attr)
         if v is None:
-            import scipy.linalg as sla
-
             try:
                 w2 = sla.eigh(obj.K, obj.M, eigvals_only=True, driver="gv")
             except np.linalg.LinAlgError:
@@ -110,7 +114,6 @@ class CaseSuperelement:
 
     def save(self, path: str | os.PathLike) -> Path:
         """Write atomically to ``path`` (``.npz``); never leaves a partial file."""
-        from mbs.atomic import atomic_output
         path = Path(path)
         with atomic_output(path, ".tmp.npz") as tmp:
             np.savez_compressed(
@@ -130,9 +133,6 @@ class CaseSuperelement:
     @classmethod
     def load(cls, path: str | os.PathLike, field: str = "case file") -> "CaseSuperelement":
         """Read a file written by :meth:`save`; any defect is a one-line ConfigError naming ``field``."""
-        from mbs.units import ConfigError
-
-        from .npz import check_matrix, read_npz
         what = "a reduced-case file written by gearbox reduce"
         name = Path(path).name
         d = read_npz(path, field, ("dof_names", "M", "K", "C"), what)

@@ -97,9 +97,9 @@ def test_bad_error_fields_are_one_line_errors(text, message):
 
 
 def test_bottom_seat_layout():
-    from reduced_case import TwinLayerCase
-    from reduced_case.substructure import Isolators
-    layout = TwinLayerCase.load_default().layout
+    from reduced_case import default_shells
+    from reduced_case.seats import Isolators
+    layout = default_shells().layout
     for n in (3, 6, 9, 17):
         ang = np.degrees(layout.seat_angles(layout.isolator_seats(n, "bottom"))) % 360
         dist = np.abs((ang - 270 + 180) % 360 - 180)

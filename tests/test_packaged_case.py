@@ -10,7 +10,7 @@ from typer.testing import CliRunner
 from mbs.cli import app
 from reduced_case import case_file
 from reduced_case.mesh_io import load_npz
-from reduced_case.substructure import Layout
+from reduced_case.seats import Layout
 
 ROOT = Path(__file__).resolve().parents[1]
 

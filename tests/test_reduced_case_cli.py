@@ -1,14 +1,18 @@
-"""`gearbox reduce` end to end (reduced_case.cli): tiny gmsh mesh with mode shapes, STL import."""
+"""`gearbox reduce` end to end (the typer command and reduced_case.pipeline.reduce_case under it):
+tiny gmsh mesh with mode shapes, STL import."""
 import math
 
 import numpy as np
 import pytest
+from typer.testing import CliRunner
 
-from mbs.units import ConfigError
+from gearbox_base.units import ConfigError
+from mbs.cli import app
 from reduced_case import CaseSuperelement
-from reduced_case.cli import main, reduce_command
-from reduced_case.geometry import CaseGeometry, build_mesh
-from reduced_case.substructure import MASTER_ORDER
+from reduced_case.geometry import CaseGeometry
+from reduced_case.gmsh_case import build_mesh
+from reduced_case.pipeline import reduce_case
+from reduced_case.seats import MASTER_ORDER
 
 CUT = 500.0   # Hz: small superelement, fast level 1
 MASTER_DOFS = [f"{m}.{d}" for m in MASTER_ORDER for d in ("X", "Y", "Z", "RX", "RY", "RZ")]
@@ -35,12 +39,20 @@ def _check_case_file(path, n_isolators=18, cutoff=CUT):
     return se
 
 
-def test_reduce_command_on_a_mesh_writes_the_case_and_mode_shapes(tmp_path):
+def gearbox(*argv):
+    """``gearbox ARGV...`` in this process: (exit code, stderr)."""
+    r = CliRunner().invoke(app, [str(a) for a in argv])
+    return r.exit_code, r.stderr
+
+
+def test_reduce_on_a_mesh_writes_the_case_and_mode_shapes(tmp_path):
     import meshio
 
     msh = build_mesh(CaseGeometry.from_gears(), 0.12, tmp_path / "tiny.msh")
     out = tmp_path / "out"
-    path = reduce_command(msh, out, vtk=True, cutoff_Hz=f"{CUT} Hz")
+    code, err = gearbox("reduce", msh, "--out", out, "--vtk", "--cutoff", f"{CUT} Hz")
+    assert code == 0, err
+    (path,) = out.glob("case-*.npz")
     assert path.parent == out and path.name.startswith("case-") and path.suffix == ".npz"
     _check_case_file(path)
     vtu = meshio.read(out / "modes.vtu")
@@ -54,27 +66,33 @@ def test_reduce_command_on_a_mesh_writes_the_case_and_mode_shapes(tmp_path):
         assert np.abs(u).max() == pytest.approx(1.0)
     assert {c.type for c in vtu.cells} == {"tetra10"}
     assert not list(out.glob("*.tmp*"))
-    # the command-line entry (argv, plain numbers) reuses the in-process shells: same file
-    assert main(["reduce", str(msh), "--out", str(tmp_path / "out2"), "--cutoff", str(CUT)]) == 0
+    # the command line (plain numbers in the option's unit) reuses the in-process shells: same file
+    assert gearbox("reduce", msh, "--out", tmp_path / "out2", "--cutoff", CUT)[0] == 0
     assert (tmp_path / "out2" / path.name).exists()
-    assert main(["reduce", str(msh), "--out", str(tmp_path / "out3"), "--cutoff", "-5"]) == 2
+    assert gearbox("reduce", msh, "--out", tmp_path / "out3", "--cutoff", "-5")[0] == 2
     # isolator count and stiffness of the written superelement, with units; bad ones refused at once
-    assert main(["reduce", str(msh), "--out", str(tmp_path / "out4"), "--cutoff", str(CUT), "--n-isolators", "6",
-                 "--k-radial", "350 N/um", "--c-radial", "1e5 N*s/m"]) == 0
+    assert gearbox("reduce", msh, "--out", tmp_path / "out4", "--cutoff", CUT, "--n-isolators", "6",
+                   "--k-radial", "350 N/um", "--c-radial", "1e5 N*s/m")[0] == 0
     (p6,) = (tmp_path / "out4").glob("case-*.npz")
     se6 = _check_case_file(p6, n_isolators=6)
     assert se6.provenance["isolator"]["k_radial"] == pytest.approx(3.5e8)
     assert se6.provenance["isolator"]["c_radial"] == pytest.approx(1e5)
     for bad in (["--k-radial", "-3 N/m"], ["--c-radial", "fast"], ["--n-isolators", "19"]):
-        assert main(["reduce", str(msh), "--out", str(tmp_path / "out5"), "--cutoff", str(CUT)] + bad) == 2
+        assert gearbox("reduce", msh, "--out", tmp_path / "out5", "--cutoff", CUT, *bad)[0] == 2
     assert not (tmp_path / "out5").exists()
+    # fewer candidate seats (6 and 18 isolators: the 18 seats of the finer pattern): other shells, other file
+    assert gearbox("reduce", msh, "--out", tmp_path / "out6", "--cutoff", CUT, "--isolator-counts", "6,18",
+                   "--n-isolators", "6")[0] == 0
+    (p18,) = (tmp_path / "out6").glob("case-*.npz")
+    assert p18.name != p6.name
+    _check_case_file(p18, n_isolators=6)
 
 
 def _gmsh_stl(path, build, h):
     """Surface-mesh an OCC solid with gmsh and write it as STL (the test's CAD stand-in)."""
     import gmsh
 
-    from reduced_case.geometry import gmsh_model
+    from reduced_case.gmsh_case import gmsh_model
 
     with gmsh_model("stl_source"):
         build(gmsh.model.occ)
@@ -122,7 +140,10 @@ def test_stl_import_end_to_end(tmp_path):
                       f"centre = {s['centre']}", "axis = [1, 0, 0]", f"radius = {s['radius']}", f"half_length = {s['half_length']}"]
     toml = tmp_path / "case.toml"
     toml.write_text("\n".join(lines) + "\n")
-    se = _check_case_file(reduce_command(toml, tmp_path / "out", n_isolators=6), n_isolators=6, cutoff=cut)
+    code, err = gearbox("reduce", toml, "--out", tmp_path / "out", "--n-isolators", "6")
+    assert code == 0, err
+    (written,) = (tmp_path / "out").glob("case-*.npz")
+    se = _check_case_file(written, n_isolators=6, cutoff=cut)
     # the masters the selection rule found: journal bores on the axis in the end plates, pins at 206.9 mm
     np.testing.assert_allclose(se.master_xyz[0], [-L / 2 + wall / 2, 0, 0], atol=3e-3)
     np.testing.assert_allclose(se.master_xyz[1], [L / 2 - wall / 2, 0, 0], atol=3e-3)
@@ -131,18 +152,18 @@ def test_stl_import_end_to_end(tmp_path):
     # a selector that finds nothing is named
     toml.write_text(toml.read_text().replace(f"radius = {Ri + gap}\n", "radius = 0.9\n"))
     with pytest.raises(ConfigError, match="seat_outer"):
-        reduce_command(toml, tmp_path / "bad")
+        reduce_case(toml, tmp_path / "bad")
 
 
 @pytest.mark.parametrize("counts, n, msg", [("2,3", 18, r"isolator_counts: must be a non-empty list of integers in 3..18, got \[2, 3\]"),
                                              ("3.5", 18, r"isolator_counts: must be a non-empty list of integers in 3..18, got \[3.5\]"),
                                              ("3,x", 18, "isolator_counts: integers in 3..18 expected"),
                                              ("3,6,9", 18, r"n_isolators: 18 is not in isolator_counts \[3, 6, 9\]")])
-def test_reduce_bad_isolator_counts(tmp_path, capsys, counts, n, msg):
+def test_reduce_bad_isolator_counts(tmp_path, counts, n, msg):
     with pytest.raises(ConfigError, match=msg):
-        reduce_command(None, tmp_path / "out", isolator_counts=counts, n_isolators=n)
+        reduce_case(None, tmp_path / "out", isolator_counts=counts, n_isolators=n)
     assert not (tmp_path / "out").exists()
-    assert main(["reduce", "--out", str(tmp_path / "o2"), "--isolator-counts", counts]) == 2
-    err = capsys.readouterr().err.strip()
-    assert err.startswith("error: isolator_counts") or err.startswith("error: n_isolators")
+    code, err = gearbox("reduce", "--out", tmp_path / "o2", "--isolator-counts", counts)
+    err = err.strip()
+    assert code == 2 and (err.startswith("error: --isolator-counts") or err.startswith("error: --n-isolators")), err
     assert len(err.splitlines()) == 1 and not (tmp_path / "o2").exists()

@@ -8,9 +8,10 @@ import pytest
 from mbs.units import ConfigError
 from reduced_case import CaseSuperelement
 from reduced_case import case_file
-from reduced_case.geometry import CaseGeometry, build_mesh
-from reduced_case.mesh_io import Mesh, check_stl, import_stl, read_mesh, write_inp
-from reduced_case.substructure import Layout
+from reduced_case.geometry import CaseGeometry
+from reduced_case.gmsh_case import build_mesh
+from reduced_case.mesh_io import check_stl, import_stl, read_mesh, write_inp
+from reduced_case.seats import Layout
 
 CUT = 600.0
 
@@ -107,17 +108,17 @@ def test_stl_watertight_check_and_broken_refused(tmp_path):
         import_stl(tmp_path / "ok.stl", tmp_path / "ok.stl", {}, mesh_size=0.0)
 
 
-def test_reduce_command_bad_input_leaves_no_file(tmp_path):
-    from reduced_case.cli import reduce_command
+def test_reduce_case_bad_input_leaves_no_file(tmp_path):
+    from reduced_case.pipeline import reduce_case
 
     out = tmp_path / "out"
     with pytest.raises(ConfigError, match="mesh_size"):
-        reduce_command(None, out, mesh_size_m=-1.0)
+        reduce_case(None, out, mesh_size_m=-1.0)
     with pytest.raises(ConfigError, match="does not exist"):
-        reduce_command(tmp_path / "nope.msh", out)
+        reduce_case(tmp_path / "nope.msh", out)
     (tmp_path / "g.toml").write_text("[geometry]\nwall = '-3 mm'\n")
     with pytest.raises(ConfigError, match="geometry.wall"):
-        reduce_command(tmp_path / "g.toml", out)
+        reduce_case(tmp_path / "g.toml", out)
     assert not out.exists() or not list(out.iterdir())
 
 
@@ -140,7 +141,7 @@ def test_interrupted_reduction_resumes_after_the_finished_shell(tiny_msh, tmp_pa
     from reduced_case.case_file import shells_for_mesh
     from reduced_case.geometry import CaseGeometry
     from reduced_case.mesh_io import read_mesh
-    from reduced_case.substructure import Layout
+    from reduced_case.seats import Layout
 
     mesh, layout = read_mesh(tiny_msh), Layout.from_geometry(CaseGeometry.from_gears())
 

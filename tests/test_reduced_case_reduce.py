@@ -11,12 +11,16 @@ import pytest
 
 from mbs.units import ConfigError
 from reduced_case import fe
-from reduced_case.geometry import CaseGeometry, build_mesh
+from reduced_case.geometry import CaseGeometry
+from reduced_case.gmsh_case import build_mesh
 from reduced_case.mesh_io import read_mesh
 from reduced_case.reduction import Master, craig_bampton
-from reduced_case.solvers import SingularStiffness
-from reduced_case.substructure import (Isolators, Layout, TwinLayerCase, direct_superelement, rayleigh,
-                                       F_DIFF_MESH, F_ENCASED_MESH)
+from reduced_case.level1 import F_DIFF_MESH, F_ENCASED_MESH
+from reduced_case.level2 import rayleigh
+from reduced_case.linalg import SingularStiffness
+from reduced_case.seats import Isolators, Layout
+from reduced_case.substructure import TwinLayerCase
+from reduction_reference import direct_superelement, reference_with_isolators
 
 CUT = 800.0
 
@@ -250,7 +254,7 @@ def test_fast_level2_equals_reference_route(tiny):
                                (11, 7.3e6, "guyan", True, "force-summation")]:
         kw = dict(reduction=red, damper_modes=dm, foundation=fnd)
         a = case.with_isolators(n, k, 1e5, **kw)
-        b = case.with_isolators(n, k, 1e5, route="reference", **kw)
+        b = reference_with_isolators(case, n, k, 1e5, **kw)
         assert a.dof_names == b.dof_names
         np.testing.assert_allclose(a.frequencies_Hz, b.frequencies_Hz, rtol=1e-8)
         np.testing.assert_allclose(a.provenance["fixed_interface_modes_Hz"], b.provenance["fixed_interface_modes_Hz"], rtol=1e-8)
@@ -265,8 +269,6 @@ def test_fast_level2_equals_reference_route(tiny):
     n_plain = case.with_isolators(6, damper_modes=False).n_dof
     assert case.with_isolators(6).n_dof == n_plain + 3 * 6
     assert case.with_isolators(6, c_radial_Ns_m=0.0).n_dof == n_plain
-    with pytest.raises(ConfigError, match="route"):
-        case.with_isolators(5, route="slow")
     with pytest.raises(ConfigError, match="foundation"):
         case.with_isolators(5, foundation="feet")
 
@@ -279,7 +281,7 @@ def _unreduced_response(mesh, layout, iso, freqs_Hz, dofs, zeta=0.01):
     import pypardiso
     import scipy.sparse as sp
 
-    from reduced_case.reduction import rbe2_map, seat_functionals
+    from reduced_case.interfaces import rbe2_map, seat_functionals
 
     subs = {b: mesh.body(b)[0] for b in ("inner", "outer")}
     KM = [fe.assemble(sub.nodes, sub.volumes[b]) for b, sub in subs.items()]
@@ -371,7 +373,7 @@ def test_lowest_modes_equal_a_dense_eigensolution(backend):
     import scipy.linalg as sla
     import scipy.sparse as sp
 
-    from reduced_case.solvers import LAST_EIGEN, SPDSolver, lowest_modes
+    from reduced_case.linalg import LAST_EIGEN, SPDSolver, lowest_modes
 
     m = 11
     L = sp.diags([-np.ones(m - 1), 2.0 * np.ones(m), -np.ones(m - 1)], [-1, 0, 1])
@@ -398,7 +400,7 @@ def test_isolator_count_subset_of_seats(tiny):
     """Shells reduced with seats for a subset of counts only: fewer attachment DOFs, the same
     superelement as the direct reduction for a count in the subset (0.5 %, as the full set),
     and a clear error for a count without seats."""
-    from reduced_case.substructure import candidate_fractions, check_counts
+    from reduced_case.seats import candidate_fractions, check_counts
 
     g, mesh, layout, case = tiny
     sub_layout = layout.with_counts([6, 3, 12])
@@ -431,7 +433,7 @@ def test_out_of_core_factor_equals_in_core(tmp_path, monkeypatch):
 
     import scipy.sparse as sp
 
-    from reduced_case.solvers import SPDSolver, factor_memory_budget_bytes
+    from reduced_case.linalg import SPDSolver, factor_memory_budget_bytes
 
     m = 16
     L = sp.diags([-np.ones(m - 1), 2.0 * np.ones(m), -np.ones(m - 1)], [-1, 0, 1])
@@ -467,7 +469,7 @@ def test_single_precision_factor_reduces_like_double(tiny, monkeypatch):
     double-precision matrices, so the superelement equals the double-precision one far inside
     the 0.5 % the reduction is held to (measured ~1e-8 here; held to 1e-5: quadratic in the
     basis error)."""
-    from reduced_case import solvers
+    from reduced_case import linalg
 
     g, mesh, layout, case = tiny
     monkeypatch.setenv("REDUCED_CASE_SOLVER", "pardiso")
@@ -475,7 +477,7 @@ def test_single_precision_factor_reduces_like_double(tiny, monkeypatch):
     dbl = TwinLayerCase.from_mesh(mesh, layout, cutoff_Hz=CUT, level1_factor=1.5)
     monkeypatch.setenv("REDUCED_CASE_FACTOR_PRECISION", "single")
     made = []
-    real = solvers.SPDSolver
+    real = linalg.SPDSolver
 
     class Spy(real):
         def __init__(self, *a, **kw):
@@ -485,14 +487,14 @@ def test_single_precision_factor_reduces_like_double(tiny, monkeypatch):
     monkeypatch.setattr("reduced_case.reduction.SPDSolver", Spy)
     sgl = TwinLayerCase.from_mesh(mesh, layout, cutoff_Hz=CUT, level1_factor=1.5)
     assert made and all(s.precision == "single" and not s.exact for s in made), [(s.n, s.precision, s.precision_note) for s in made]
-    assert all(1e-9 < s.solve_error < solvers.SINGLE_PRECISION_MAX_ERROR for s in made)   # really inexact
+    assert all(1e-9 < s.solve_error < linalg.SINGLE_PRECISION_MAX_ERROR for s in made)   # really inexact
     for a, b in ((sgl.inner, dbl.inner), (sgl.outer, dbl.outer)):
-        # converged: eigenvalues changed by < solvers.INEXACT_TOL (1e-4) in the last step, so
+        # converged: eigenvalues changed by < linalg.INEXACT_TOL (1e-4) in the last step, so
         # frequencies to half that at most (the change contracts by <= 0.06 per step, so they are
         # far closer; measured up to 1.07e-6 with 1e-5 on the run-to-run different tiny meshes);
         # above: the level-1 margin band, as it stands
         conv = b.mode_freqs_Hz <= CUT
-        np.testing.assert_allclose(a.mode_freqs_Hz[conv], b.mode_freqs_Hz[conv], rtol=solvers.INEXACT_TOL / 2)
+        np.testing.assert_allclose(a.mode_freqs_Hz[conv], b.mode_freqs_Hz[conv], rtol=linalg.INEXACT_TOL / 2)
         # the band's values are not converged (by design): they agree only as far as the two
         # Krylov spaces do -- measured 2e-4 to 1.1e-3 at the top of the outer shell's band with
         # 16-column blocks on the (gmsh-threaded, so run-to-run different) tiny meshes
@@ -510,7 +512,7 @@ def test_single_precision_falls_back_to_double_when_ill_conditioned():
     (and says so); a bad precision name is a one-line error."""
     import scipy.sparse as sp
 
-    from reduced_case.solvers import SINGLE_PRECISION_MAX_ERROR, SPDSolver
+    from reduced_case.linalg import SINGLE_PRECISION_MAX_ERROR, SPDSolver
 
     m = 14
     n = m ** 3
@@ -544,7 +546,7 @@ def test_sparse_operator_and_sparse_right_hand_sides(backend, monkeypatch):
     empty blocks), and a sparse right-hand side solves like its dense copy."""
     import scipy.sparse as sp
 
-    from reduced_case.solvers import MKLSparse, ParallelSparse, SPDSolver, parallel
+    from reduced_case.linalg import MKLSparse, ParallelSparse, SPDSolver, parallel
 
     if backend == "splu":
         monkeypatch.setenv("REDUCED_CASE_SPMM", "threads")
@@ -583,7 +585,7 @@ def test_krylov_basis_chunks_products_and_a_refused_reservation(monkeypatch):
     """The eigen solver's growing basis (Fortran chunks, in-place GEMMs) gives the products of the
     stacked basis, with one chunk, several, and where the system refuses a chunk's reservation
     (no memory overcommit: then a chunk holds just the block appended)."""
-    import reduced_case.solvers as S
+    import reduced_case.linalg.eigen as S
 
     rng = np.random.default_rng(3)
     n = 3000

@@ -111,7 +111,51 @@ Earlier (third and fourth sessions):
 ``--level2``: median and minimum time of ``TwinLayerCase.with_isolators`` on the
 cached default shells over isolator counts 3..18 and several stiffnesses (each count's shell
 diagonalisation is cached after its first call; the first calls are reported apart), against
-the plain dense reference route (``route="reference"``), and the superelement sizes.
+the plain dense reference route (``tests/reduction_reference.py``), and the superelement sizes.
+
+Measurements behind the defaults and comments of reduced_case (moved here from the library):
+  linalg.factor: METIS nested dissection OpenMP-parallel (iparm[1] = 3): analysis 17 -> 10 s at
+    0.94 M DOF.  Single-precision factors from 0.25 M DOF on (0.94 M DOF, 2 cores): factor 36.0 ->
+    17.6 s, 32-RHS solve 3.8 -> 1.9 s, in-core estimate 7.1 -> 4.4 GB; the solves then accurate to
+    ~3e-4 (random solution; 2e-7 residual).  SINGLE_PRECISION_MAX_ERROR: tiny case, outer shell
+    random-solve error 6.7e-3 -> superelement 2e-6; refinement ratio 0.008 (inner) and 0.24 (outer
+    paper-scale shell), ~1 for a (nearly) singular matrix, whose random-solve error alone can be
+    small (9e-4 for a free body).  Factor memory budget (40 % of the memory): 13.0 GB peak with a
+    7 GB inner-shell factor.  mkl_free_buffers after a factor: the paper-scale outer shell's
+    projection ran 5 GB higher without.  The upper triangle by one mask: scipy's triu (via COO) took
+    ~2 s of the 1.6 M-DOF outer shell's factorisation.
+  linalg.sparse: MKL's sparse BLAS on the 0.95 M-DOF inner-shell stiffness, 64 columns, 2 cores:
+    0.57 s against 1.89 s for row blocks in threads and 3.2 s for scipy (mass: 0.36 / 0.75 / 1.4 s);
+    a column slice passed with its row stride: 64 of the 306 seat-mode columns 0.7 s against 1.0 s
+    with a copy.  Row blocks in threads: 1.8x on 2 cores for a 64-column block of a 1e6-DOF stiffness.
+  linalg.threads: OpenBLAS on one thread around PARDISO: 54 s -> 14 s for one eigen solve; limiting
+    "blas" limits PARDISO too (0.94 M DOF factor 17.6 -> 35.1 s).
+  linalg.eigen: the basis in chunks -- doubling one contiguous array peaked at 3x the basis (20.4 GB
+    for 576 vectors of the 1.6 M-DOF outer shell); one GEMM per chunk in place: 1.6 M DOF, 128
+    vectors, a 16-column block, 2 cores: Qᵀ Y 0.75 -> 0.25 s and X -= Q A 1.03 -> 0.52 s.  The
+    local first Gram-Schmidt pass: the pass over the whole basis was a third of an outer-shell eigen
+    solve.  INEXACT_TOL 1e-4: with single-precision solves the change of the Ritz values stagnates
+    (1.6 M-DOF outer shell: 3.2e-6, 1.1e-6, 5.9e-7, then 3-6e-7 for ten more iterations; double
+    falls from 3.2e-6 to 1.3e-8 in one), before that it contracts by 0.016-0.06 per step (inner
+    shell 3.6, 5.9e-2, 1.6e-3, 6.2e-5, 3.8e-6; outer 1.2e-2, 7.5e-4, 2.7e-5, 1.2e-6): frequencies
+    to ~3e-6, one step (4-8 s per paper-scale shell) before 1e-5 would stop.  EIGEN_BLOCK 16:
+    0.94 M-DOF inner shell (4 modes, single) 160 vectors in 5 steps, 34.0 s with 32, 96 in 6 steps,
+    26.6 s with 16; default shells, outer, medians of five runs 10.7 s with 32, 8.5 s with 16 (64
+    slower than 32).  The Rayleigh quotients of the Ritz vectors agree with the recurrence's Kr to
+    1.5e-10 on the default shells.
+  reduction: seat loads per solve (0.94 M DOF, 256 loads): 12.6 s in blocks of 128, 14.9 s in 64;
+    the float32 seat modes save 2 GB at the paper-scale outer shell's peak; the seat modes' modal
+    part subtracted across the layouts cost 7.8 s at paper scale.
+  fe.node_pattern: one sort of the pair keys, paper-scale inner shell, 18 M pairs: 1.95 s against
+    3.7 s for a sparse-matrix pattern and a binary search per pair.
+  superelement: the lazy frequencies' dense eigen solve takes ~10-30 ms at 328 DOF.
+  level1: the second shell assembled in a thread while the first is reduced: paper scale, both
+    assemblies 43.8 -> 29.8 s.
+  gmsh_case: HXT with two threads differed by ~0.1 % of the nodes from run to run and was barely
+    faster (248k nodes: 5.2 s against 5.6-6.1 s), so one thread.
+  substructure: with_isolators on one BLAS thread (two OpenBLAS threads made it 50x slower on the
+    loaded 2-core machine); one threadpoolctl controller (its scan cost ~4 ms per call, 5 % of a
+    level-2 reduction).
 """
 from __future__ import annotations
 
@@ -124,6 +168,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))      # tests/: the reference routes
 
 
 def peak_gb() -> float:
@@ -142,8 +187,11 @@ def steal_core_s() -> float | None:
 
 def level2(repeat: int = 20) -> int:
     import numpy as np
+    from reduction_reference import reference_with_isolators
 
     from reduced_case.case_file import default_shells
+    from reduced_case.seats import DEFAULT_C_RADIAL_NS_M
+    from reduced_case.substructure import _blas_controller
 
     t = time.perf_counter()
     case = default_shells()
@@ -158,18 +206,22 @@ def level2(repeat: int = 20) -> int:
     rng = np.random.default_rng(0)
     cases = [(int(rng.choice(counts)), float(rng.choice(stiff))) for _ in range(repeat)]
 
-    def timed(**kw):
+    def timed(reference=False, **kw):
         ts = []
         for n, k in cases:
             t = time.perf_counter()
-            se = case.with_isolators(n, k, **kw)
+            if reference:
+                with _blas_controller().limit(limits=1, user_api="blas"):     # as with_isolators
+                    se = reference_with_isolators(case, n, k, DEFAULT_C_RADIAL_NS_M, **kw)
+            else:
+                se = case.with_isolators(n, k, **kw)
             ts.append(time.perf_counter() - t)
         return np.array(ts), se
 
     fast, _ = timed()
     plain, _ = timed(damper_modes=False)
-    ref, _ = timed(route="reference")
-    old, _ = timed(route="reference", damper_modes=False)   # = the implementation before the fast route
+    ref, _ = timed(reference=True)
+    old, _ = timed(reference=True, damper_modes=False)   # = the implementation before the fast route
     print(f"with_isolators over {repeat} calls (counts 3..18, k in {stiff} N/m), one BLAS thread:")
     print(f"  fast route (default)           median {np.median(fast) * 1e3:6.1f} ms  min {fast.min() * 1e3:6.1f} ms"
           f"  (first call per count: median {np.median(first) * 1e3:.1f} ms)")
@@ -200,9 +252,13 @@ def main(argv=None) -> int:
         return level2(a.repeat)
 
     from reduced_case.case_file import DEFAULT_MESH_SIZE, default_geometry
-    from reduced_case.geometry import build_mesh
+    from reduced_case.gmsh_case import build_mesh
     from reduced_case.mesh_io import read_mesh
-    from reduced_case.substructure import DEFAULT_CUTOFF_HZ, Isolators, Layout, TwinLayerCase, direct_superelement
+    from reduction_reference import direct_superelement
+
+    from reduced_case.level1 import DEFAULT_CUTOFF_HZ
+    from reduced_case.seats import Isolators, Layout
+    from reduced_case.substructure import TwinLayerCase
 
     g = default_geometry()
     layout = Layout.from_geometry(g)
