@@ -10,7 +10,6 @@ from typing import Optional
 
 import typer
 
-from reduced_case.pipeline import reduce_case
 from reduced_case.seats import DEFAULT_C_RADIAL_NS_M, DEFAULT_K_RADIAL_N_M, DEFAULT_N_ISOLATORS, N_MAX, N_MIN
 
 from .budget import check_reduction_memory
@@ -65,6 +64,9 @@ def reduce(source: Optional[Path] = typer.Argument(None, help="geometry TOML (or
             raise ConfigError(f"--n-isolators: {n} is not one of --isolator-counts {counts}")
         k = parse_quantity(k_radial, K_RADIAL)
         c = parse_quantity(c_radial, C_RADIAL)
+        # deferred on purpose: importing the pipeline loads scipy.linalg's BLAS, which must not be
+        # loaded before the --threads limit of every other command (their results depend on it)
+        from reduced_case.pipeline import reduce_case
         path = reduce_case(source, out, vtk=vtk, mesh_size_m=size, cutoff_Hz=cut, isolator_counts=counts,
                            n_isolators=n, k_radial=k, c_radial=c, check_memory=check_reduction_memory)
     typer.echo(f"wrote {path}")

@@ -33,7 +33,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import scipy.linalg as sla
 
 from gearbox_base.atomic import atomic_output
 from gearbox_base.units import ConfigError
@@ -54,6 +53,8 @@ class _LazyFrequencies:
             return None  # the dataclass default: "not given"
         v = obj.__dict__.get(self.attr)
         if v is None:
+            import scipy.linalg as sla   # deferred on purpose: gearbox loads this module before its --threads limit
+
             try:
                 w2 = sla.eigh(obj.K, obj.M, eigvals_only=True, driver="gv")
             except np.linalg.LinAlgError:
