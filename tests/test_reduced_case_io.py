@@ -5,7 +5,7 @@ import os
 import numpy as np
 import pytest
 
-from mbs.units import ConfigError
+from gearbox_base.units import ConfigError
 from reduced_case import CaseSuperelement
 from reduced_case import case_file
 from reduced_case.geometry import CaseGeometry

@@ -9,18 +9,19 @@ import os
 import numpy as np
 import pytest
 
-from mbs.units import ConfigError
+from gearbox_base.units import ConfigError
 from reduced_case import fe
 from reduced_case.geometry import CaseGeometry
 from reduced_case.gmsh_case import build_mesh
 from reduced_case.mesh_io import read_mesh
-from reduced_case.reduction import Master, craig_bampton
 from reduced_case.level1 import F_DIFF_MESH, F_ENCASED_MESH
 from reduced_case.level2 import rayleigh
 from reduced_case.linalg import SingularStiffness
+from reduced_case.reduction import Master, craig_bampton
 from reduced_case.seats import Isolators, Layout
 from reduced_case.substructure import TwinLayerCase
-from reduction_reference import direct_superelement, reference_with_isolators
+
+from reduction_reference import direct_superelement, reference_with_isolators   # (tests/)
 
 CUT = 800.0
 
