@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .campbell_plot import campbell_figure
 from .config import GearboxConfig
 from .kinematics import compound_kinematics
 
@@ -52,8 +53,7 @@ class CampbellResults:
         """Two panels: the mesh orders on a linear axis up to 1.2·f1, the rotation orders on a log axis;
         lightly damped modes dark, heavily damped ones (ζ ≥ :data:`LIGHT_DAMPING`) faint; crossings with
         lightly damped modes only, in the colour of their order."""
-        from .campbell_plot import campbell_figure
-        return campbell_figure(self, fmax_Hz, ax)
+        return campbell_figure(self, LIGHT_DAMPING, fmax_Hz, ax)
 
 
 LIGHT_DAMPING = 0.3     # modes damped more than this cannot build a resonance worth marking

@@ -46,13 +46,12 @@ def _orders(ax, res, names, fmax: float, cmap: dict, light: float):
                     mec=cmap[name], mew=1.2, zorder=3)
 
 
-def campbell_figure(res, fmax_Hz: float | None = None, ax=None):
-    """Left: mesh orders (linear, up to 1.2·f1); right: rotation orders (log, 1 Hz to 1.5× the fastest).
-    ``ax``: draw only the left panel into it."""
+def campbell_figure(res, light_damping: float, fmax_Hz: float | None = None, ax=None):
+    """Left: mesh orders (linear, up to 1.2·f1); right: rotation orders (log, 1 Hz to 1.5× the fastest);
+    modes damped more than ``light_damping`` [-] faint.  ``ax``: draw only the left panel into it."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from .campbell import LIGHT_DAMPING
     names = list(res.excitations_Hz)
     cmap = dict(zip(names, colours(len(names))))
     mesh = [n for n in names if n in MESH_ORDERS]
@@ -63,14 +62,14 @@ def campbell_figure(res, fmax_Hz: float | None = None, ax=None):
                                 gridspec_kw={"width_ratios": [1.25, 1]})
     else:
         axs = [ax]
-    _modes(axs[0], res, 0.0, fmax, LIGHT_DAMPING)
-    _orders(axs[0], res, mesh, fmax, cmap, LIGHT_DAMPING)
+    _modes(axs[0], res, 0.0, fmax, light_damping)
+    _orders(axs[0], res, mesh, fmax, cmap, light_damping)
     axs[0].set_ylim(0, fmax)
     axs[0].set_title("mesh orders", fontsize=10)
     if len(axs) > 1 and rot:
         rmax = 1.5 * max(float(np.max(res.excitations_Hz[n])) for n in rot)
-        _modes(axs[1], res, 0.5, rmax, LIGHT_DAMPING)
-        _orders(axs[1], res, rot, rmax, cmap, LIGHT_DAMPING)
+        _modes(axs[1], res, 0.5, rmax, light_damping)
+        _orders(axs[1], res, rot, rmax, cmap, light_damping)
         axs[1].set_yscale("log")
         axs[1].set_ylim(max(0.05, 0.5 * min(float(np.min(res.excitations_Hz[n])) for n in rot)), rmax)
         axs[1].set_title("rotation orders (log)", fontsize=10)
@@ -79,6 +78,6 @@ def campbell_figure(res, fmax_Hz: float | None = None, ax=None):
         a.set_ylabel("frequency [Hz]")
         a.grid(alpha=0.25, which="both")
         legend_outside(a)
-    axs[0].figure.suptitle(f"Campbell diagram: natural frequencies (dark: ζ < {LIGHT_DAMPING:g}, faint: more damped), "
+    axs[0].figure.suptitle(f"Campbell diagram: natural frequencies (dark: ζ < {light_damping:g}, faint: more damped), "
                            f"orders dashed, o: crossings with lightly damped modes", fontsize=10)
     return axs[0]

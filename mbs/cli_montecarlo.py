@@ -1,4 +1,4 @@
-"""``gearbox montecarlo`` (registered on the app of :mod:`mbs.cli`).
+"""``gearbox montecarlo`` (registered on the app of :mod:`mbs.cli_app`).
 
     gearbox montecarlo STUDY.toml --out DIR [--samples N] [--seed S] [--scheduler tcp://HOST:PORT]
 
@@ -12,7 +12,10 @@ from typing import Optional
 
 import typer
 
-from .cli import _fail, _guard, _staged_output, app
+from .cli_app import app
+from .cli_io import fail as _fail
+from .cli_io import guard as _guard
+from .cli_io import staged_output as _staged_output
 from .units import ConfigError
 
 

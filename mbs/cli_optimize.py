@@ -1,4 +1,4 @@
-"""``gearbox optimize`` (registered on the app of :mod:`mbs.cli`).
+"""``gearbox optimize`` (registered on the app of :mod:`mbs.cli_app`).
 
     gearbox optimize STUDY.toml --out DIR [--scheduler tcp://HOST:PORT] [--serial] [--workers N]
 
@@ -13,7 +13,10 @@ from typing import Optional
 
 import typer
 
-from .cli import _fail, _guard, _staged_output, app
+from .cli_app import app
+from .cli_io import fail as _fail
+from .cli_io import guard as _guard
+from .cli_io import staged_output as _staged_output
 from .units import ConfigError
 
 

@@ -9,7 +9,7 @@ from typing import Optional
 
 import typer
 
-from .cli import OUT, app
+from .cli_app import OUT, app
 from .cli_io import check_out, guard
 from .cli_parse import Spec, parse_count, parse_quantity, parse_values
 from .units import ConfigError

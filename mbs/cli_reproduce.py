@@ -1,4 +1,4 @@
-"""``gearbox reproduce`` (registered on the app of :mod:`mbs.cli`).
+"""``gearbox reproduce`` (registered on the app of :mod:`mbs.cli_app`).
 
     gearbox reproduce --out DIR                      # both solvers, sensitivity variants, LocalCluster
     gearbox reproduce --out DIR --solver fourier     # the paper's method only
@@ -13,7 +13,9 @@ from typing import Optional
 
 import typer
 
-from .cli import _fail, _guard, app
+from .cli_app import app
+from .cli_io import fail as _fail
+from .cli_io import guard as _guard
 from .units import ConfigError
 
 SOLVER_SETS = {"fourier": ("fourier",), "exact": ("exact",), "both": ("fourier", "exact")}

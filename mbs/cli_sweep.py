@@ -1,4 +1,4 @@
-"""``gearbox sweep`` (registered on the app of :mod:`mbs.cli`).
+"""``gearbox sweep`` (registered on the app of :mod:`mbs.cli_app`).
 
     gearbox sweep SWEEP.toml --out DIR                 # LocalCluster sized to the machine
     gearbox sweep SWEEP.toml --out DIR --serial        # in this process (debugging)
@@ -15,7 +15,7 @@ from typing import Optional
 
 import typer
 
-from .cli import app
+from .cli_app import app
 from .cli_io import check_out
 from .cli_io import fail as _fail
 from .cli_io import guard as _guard

@@ -1,4 +1,4 @@
-"""``gearbox transient`` and ``gearbox compare`` (registered on the app of :mod:`mbs.cli`)."""
+"""``gearbox transient`` and ``gearbox compare`` (registered on the app of :mod:`mbs.cli_app`)."""
 from __future__ import annotations
 
 from contextlib import contextmanager
@@ -7,7 +7,7 @@ from typing import Optional
 
 import typer
 
-from .cli import CONFIG, OUT, _load, _summary_text, app
+from .cli_app import CONFIG, OUT, app, load_config, summary_text
 from .cli_io import check_out
 from .cli_io import guard as _guard
 from .cli_io import staged_output as _staged_output
@@ -92,7 +92,7 @@ def transient(config: Optional[Path] = CONFIG, out: Path = OUT, periods: Optiona
     from .progress import status
     with _guard():
         check_out(out)
-        cfg = _load(config)
+        cfg = load_config(config)
         opts = _options(cfg, periods, settle, initial, contact_loss, runup)
         _preflight(cfg, out, opts, ("transient",))
         with status("building the coupled system"):
@@ -103,7 +103,7 @@ def transient(config: Optional[Path] = CONFIG, out: Path = OUT, periods: Optiona
         with _staged_output(out) as tmp, status("writing results"):
             res.save(tmp, figures=figures)
         s = res.summary()
-    typer.echo(_summary_text(s))
+    typer.echo(summary_text(s))
     m = res.response.meta
     typer.echo(f"{m['steps']} steps of {m['step_s'] * 1e6:.3f} µs, {m['us_per_step']:.1f} µs/step, "
                f"settled: {m['settled']} (recording from {m['t_record_start_s']:.3f} s)")
@@ -131,7 +131,7 @@ def compare(config: Optional[Path] = CONFIG, out: Path = OUT, periods: Optional[
         check_out(out)
         parse_choice(against, "--against", tuple(AGAINST))
         refs = AGAINST[against]
-        cfg = _load(config)
+        cfg = load_config(config)
         opts = _options(cfg, periods, settle, initial, False, 0.0)
         _preflight(cfg, out, opts, ("transient",) + refs)
         with status("building the coupled system"):

@@ -9,7 +9,6 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .report import series  # noqa: E402
 
 
 def _hist(ax, x, title, unit, q):
@@ -37,8 +36,8 @@ def _grid(items, s, path: Path, suptitle: str) -> Path:
     return path
 
 
-def write_figures(res, s: dict, out: Path) -> list[Path]:
-    sr = series(res)
+def write_figures(res, s: dict, sr: dict, out: Path) -> list[Path]:
+    """Histograms of the series ``sr`` (:func:`mbs.montecarlo.report.series`) and the convergence plot."""
     files = []
     groups = (("hist_lsc_B.png", "B.", "load sharing coefficient B per stage (Eq. 30)"),
               ("hist_lsc_planets.png", "lsc.", "per-planet LSC (Eq. 28-30)"),

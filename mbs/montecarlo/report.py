@@ -81,8 +81,8 @@ def write(res: MonteCarloResult, out: Path, figures: bool = True) -> dict:
     s = summary(res)
     (out / "summary.json").write_text(json.dumps(s, indent=1))
     if figures:
-        from .figures import write_figures
-        s["figures"] = [p.name for p in write_figures(res, s, out)]
+        from .figures import write_figures   # matplotlib only when figures are asked for
+        s["figures"] = [p.name for p in write_figures(res, s, series(res), out)]
     return s
 
 
