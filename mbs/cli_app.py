@@ -12,6 +12,7 @@ from typer.core import TyperGroup
 
 from .cli_io import fail, one_line_usage_errors, print_warnings
 from .config import load
+from .metrics import FORCE_METRICS
 
 # help texts name config tables such as [stl] and [solver]: printed as written, not read as rich markup
 app = typer.Typer(add_completion=False, no_args_is_help=True, rich_markup_mode=None,
@@ -43,12 +44,12 @@ def summary_text(s: dict) -> str:
     lines = [f"solver: {s['solver']}   window {s['window_s']:.3f} s"]
     f = s["frequencies_Hz"]
     lines.append("f1 = {:.2f} Hz, f2 = {:.2f} Hz, fH = {:.4f} Hz".format(f.get("f1", 0), f.get("f2", 0), f.get("fH", 0)))
-    lines.append(f"{'bearing':15s} {'Z min':>10s} {'Z max':>10s} {'Y min':>10s} {'Y max':>10s} {'RMS |F|':>10s} "
-                 f"{'RMS dyn':>10s}  [N]")
+    lines.append(f"{'bearing':15s} {'Z min':>10s} {'Z max':>10s} {'Y min':>10s} {'Y max':>10s} "
+                 + "".join(f"{m.column:>10s} " for m in FORCE_METRICS) + " [N]")
     for name, b in s["bearing_force_N"].items():
-        dyn = b.get("rms_dynamic", float("nan"))
-        lines.append(f"{name:15s} {b['Z']['min']:10.0f} {b['Z']['max']:10.0f} {b['Y']['min']:10.0f} "
-                     f"{b['Y']['max']:10.0f} {b['rms_resultant']:10.0f} {dyn:10.0f}")
+        lines.append(f"{name:15s} {b['Z']['min']:10.0f} {b['Z']['max']:10.0f} {b['Y']['min']:10.0f} {b['Y']['max']:10.0f}"
+                     + "".join(f" {b.get(m.name, float('nan')):10.0f}" for m in FORCE_METRICS))
+
     def rng(r):
         return "[" + ", ".join(f"{x:.4f}" for x in r) + "]" if r is not None else "-"
 

@@ -29,10 +29,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .atomic import atomic_output
+from .atomic import atomic_output, atomic_write_text
+from .metrics import DIRECTIONS, force_record, rms_dynamic, rms_resultant
 from .response import Response
-
-DIRECTIONS = ("Z", "Y")
+from .spectra import bearing_rms_by_group
 
 
 def coupling_forces(resp: Response, couplings) -> dict[str, np.ndarray]:
@@ -204,16 +204,11 @@ class Results:
 
     def rms_resultant(self, name: str) -> float:
         """Paper Eq. 31 on the total bearing force (static load included) [N]."""
-        return _rms_resultant(self.bearing[name])
+        return rms_resultant(self.bearing[name])
 
     def rms_dynamic(self, name: str) -> float:
-        """Paper Eq. 31 on the dynamic bearing force, its mean removed [N].
-
-        The paper's forces look dynamic only (Fig. 5: output shaft Z -2300...2440 N about a near-zero
-        mean, although the shaft carries weight and gear reactions); the static part of the planet
-        bearings (~50-70 kN here) would otherwise hide every dynamic trend of Figs 9-14."""
-        F = self.bearing[name]
-        return _rms_resultant(F - F.mean(axis=1, keepdims=True))
+        """Paper Eq. 31 on the dynamic bearing force, its mean removed [N] (:func:`mbs.metrics.rms_dynamic`)."""
+        return rms_dynamic(self.bearing[name])
 
     def lsc(self, stage: str) -> dict:
         out = {}
@@ -250,21 +245,16 @@ class Results:
                "window_s": float(self.t[-1] - self.t[0] + (self.t[1] - self.t[0])),
                "bearing_force_N": {}, "lsc": {}}
         for name, F in self.bearing.items():
-            out["bearing_force_N"][name] = {**_ranges(F), "rms_resultant": self.rms_resultant(name),
-                                            "rms_dynamic": self.rms_dynamic(name)}
+            out["bearing_force_N"][name] = force_record(F)
         for st in sorted({k[0] for k in self.lsc_periods}):
             out["lsc"][st] = self.lsc(st)
         if self.foundation is None:
             out["foundation_force_N"] = {"available": False, "method": self.foundation_method}
         else:
             F, B = self.foundation, self.into_case
-            dyn = lambda x: _rms_resultant(x - x.mean(axis=1, keepdims=True))  # noqa: E731
-            out["foundation_force_N"] = {
-                **_ranges(F), "rms_resultant": _rms_resultant(F),
-                "rms_dynamic": dyn(F), "method": self.foundation_method}
-            out["transmissibility"] = {"bearings_to_foundation_rms_dynamic": dyn(F) / max(dyn(B), 1e-30),
-                                       "force_into_structure_rms_dynamic_N": dyn(B)}
-        from .spectra import bearing_rms_by_group
+            out["foundation_force_N"] = {**force_record(F), "method": self.foundation_method}
+            out["transmissibility"] = {"bearings_to_foundation_rms_dynamic": rms_dynamic(F) / max(rms_dynamic(B), 1e-30),
+                                       "force_into_structure_rms_dynamic_N": rms_dynamic(B)}
         groups = bearing_rms_by_group(self.response)
         if groups:
             out["rms_by_line_N"] = groups      # Eq. 31 split by line origin (long-time, see mbs.spectra)
@@ -308,7 +298,7 @@ class Results:
         """Write results.nc, summary.json (and figures) into ``out_dir`` atomically per file."""
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        _atomic_write_bytes(out / "summary.json", json.dumps(self.summary(), indent=1).encode())
+        atomic_write_text(out / "summary.json", json.dumps(self.summary(), indent=1))
         with atomic_output(out / "results.nc", ".nc.tmp") as tmp:
             self.to_dataset().to_netcdf(tmp, engine="h5netcdf")
         if figures:
@@ -320,18 +310,3 @@ class Results:
     def load_summary(out_dir) -> dict:
         return json.loads((Path(out_dir) / "summary.json").read_text())
 
-
-def _rms_resultant(F: np.ndarray) -> float:
-    """Paper Eq. 31: RMS of the resultant of a (2, T) force history [N]."""
-    return float(np.sqrt(np.mean(F[0] ** 2 + F[1] ** 2)))
-
-
-def _ranges(F: np.ndarray) -> dict:
-    """{"Z": {min, max, mean}, "Y": {...}} of a (2, T) global force history [N]."""
-    return {d: {"min": float(F[i].min()), "max": float(F[i].max()), "mean": float(F[i].mean())}
-            for i, d in enumerate(DIRECTIONS)}
-
-
-def _atomic_write_bytes(path: Path, data: bytes):
-    with atomic_output(path) as tmp:
-        Path(tmp).write_bytes(data)

@@ -17,6 +17,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..metrics import FORCE_METRICS, STAGE_METRICS, STAGES  # noqa: E402
 from ..plot_style import legend_outside  # noqa: E402
 
 _DISPLAY = {"stiffness": (1e-6, "N/µm"), "damping": (1e-3, "N·s/mm"), "length": (1e6, "µm"),
@@ -69,63 +70,75 @@ def _plot(ax, ds, var, dim, x, log, **sel):
 
 
 def sweep_figures(ds, out_dir) -> list[Path]:
+    """The figures of every metric of :mod:`mbs.metrics` against every swept numeric dimension (a bar
+    chart of the cases when no dimension is numeric) -> the PNG paths in ``out_dir``."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
-    bearings = list(ds["bearing"].values)
-    enc = [b for b in bearings if b.startswith("planet_enc_")]
     for dim in _numeric_dims(ds):
-        x, xlabel, log = _axis(ds, dim)
+        axis = _axis(ds, dim)
         tag = dim.split(".")[-1]
         multi = len(ds["status"].dims) > 1
-        # Figs 9 / 12 (shafts) and 10 / 13 (encased planets): Eq. 31 on the total force and on the
-        # dynamic force (mean removed; the paper's forces look dynamic only, see Results.rms_dynamic)
-        shafts = [b for b in ("input", "output") if b in bearings]
-        for var, suffix, what in (("rms_resultant", "", "RMS resultant force [N]"),
-                                  ("rms_dynamic", "_dynamic", "RMS dynamic resultant [N]")):
-            if var not in ds or not np.isfinite(ds[var].values).any():
-                continue
-            if shafts:
-                fig, axs = plt.subplots(1, len(shafts), figsize=(4.2 * len(shafts), 3.4), constrained_layout=True, squeeze=False)
-                for ax, b in zip(axs[0], shafts):
-                    _plot(ax, ds, var, dim, x, log, bearing=b)
-                    ax.set_title(f"bearing force of {b} shaft")
-                    ax.set_xlabel(xlabel)
-                    ax.set_ylabel(what)
-                    if multi:
-                        legend_outside(ax, fontsize=6)
-                paths.append(_save(fig, out / f"bearing_shafts{suffix}_vs_{tag}.png"))
-            if enc:
-                fig, axs = plt.subplots(1, len(enc), figsize=(2.9 * len(enc), 3.2), constrained_layout=True, squeeze=False)
-                for ax, b in zip(axs[0], enc):
-                    _plot(ax, ds, var, dim, x, log, bearing=b)
-                    ax.set_title(f"planet bearing {b.rsplit('_', 1)[-1]} (encased)", fontsize=9)
-                    ax.set_xlabel(xlabel, fontsize=8)
-                axs[0][0].set_ylabel(what)
-                if multi:
-                    legend_outside(axs[0][-1], fontsize=6)
-                paths.append(_save(fig, out / f"bearing_planets_encased{suffix}_vs_{tag}.png"))
-        # Figs 11 / 14: Bp and Bm
-        fig, axs = plt.subplots(1, 2, figsize=(8.4, 3.4), constrained_layout=True)
-        for ax, st, name in zip(axs, ("differential", "encased"), ("Bp", "Bm")):
-            _plot(ax, ds, "B", dim, x, log, stage=st)
-            ax.set_title(f"{st} stage")
-            ax.set_xlabel(xlabel)
-            ax.set_ylabel(f"LSC {name} [-]")
-            ax.ticklabel_format(axis="y", useOffset=False)
-            if multi:
-                legend_outside(ax, fontsize=6)
-        paths.append(_save(fig, out / f"lsc_vs_{tag}.png"))
+        for m in FORCE_METRICS:
+            if m.name in ds and np.isfinite(ds[m.name].values).any():
+                paths += _force_figures(ds, m, dim, axis, tag, multi, out)
+        for m in STAGE_METRICS:
+            paths.append(_stage_figure(ds, m, dim, axis, multi, out / f"{m.figure}_vs_{tag}.png"))
     if not _numeric_dims(ds) and ds["status"].size:  # a table of cases: bars per case
         fig, ax = plt.subplots(figsize=(7, 3.4), constrained_layout=True)
         flat = ds["rms_resultant"].stack(_c=ds["status"].dims) if ds["status"].dims else ds["rms_resultant"]
-        for b in [b for b in ("input", "output") if b in bearings]:
+        for b in [b for b in ("input", "output") if b in list(ds["bearing"].values)]:
             ax.plot(np.arange(flat.sizes["_c"]), flat.sel(bearing=b).values, "o-", label=b)
         ax.set_xlabel("case")
         ax.set_ylabel("RMS resultant force [N]")
         legend_outside(ax)
         paths.append(_save(fig, out / "bearing_shafts_by_case.png"))
     return paths
+
+
+def _force_figures(ds, m, dim, axis, tag, multi, out) -> list[Path]:
+    """Figs 9 / 12 (input and output shafts) and 10 / 13 (encased planets) of force metric ``m``."""
+    x, xlabel, log = axis
+    bearings = list(ds["bearing"].values)
+    shafts = [b for b in ("input", "output") if b in bearings]
+    enc = [b for b in bearings if b.startswith("planet_enc_")]
+    paths = []
+    if shafts:
+        fig, axs = plt.subplots(1, len(shafts), figsize=(4.2 * len(shafts), 3.4), constrained_layout=True, squeeze=False)
+        for ax, b in zip(axs[0], shafts):
+            _plot(ax, ds, m.name, dim, x, log, bearing=b)
+            ax.set_title(f"bearing force of {b} shaft")
+            ax.set_xlabel(xlabel)
+            ax.set_ylabel(m.axis_label)
+            if multi:
+                legend_outside(ax, fontsize=6)
+        paths.append(_save(fig, out / f"bearing_shafts{m.figure_suffix}_vs_{tag}.png"))
+    if enc:
+        fig, axs = plt.subplots(1, len(enc), figsize=(2.9 * len(enc), 3.2), constrained_layout=True, squeeze=False)
+        for ax, b in zip(axs[0], enc):
+            _plot(ax, ds, m.name, dim, x, log, bearing=b)
+            ax.set_title(f"planet bearing {b.rsplit('_', 1)[-1]} (encased)", fontsize=9)
+            ax.set_xlabel(xlabel, fontsize=8)
+        axs[0][0].set_ylabel(m.axis_label)
+        if multi:
+            legend_outside(axs[0][-1], fontsize=6)
+        paths.append(_save(fig, out / f"bearing_planets_encased{m.figure_suffix}_vs_{tag}.png"))
+    return paths
+
+
+def _stage_figure(ds, m, dim, axis, multi, path: Path) -> Path:
+    """Figs 11 / 14: stage metric ``m`` (the LSC Bp and Bm) of both stages."""
+    x, xlabel, log = axis
+    fig, axs = plt.subplots(1, len(STAGES), figsize=(8.4, 3.4), constrained_layout=True)
+    for ax, st, symbol in zip(axs, STAGES, m.symbols):
+        _plot(ax, ds, m.name, dim, x, log, stage=st)
+        ax.set_title(f"{st} stage")
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(m.axis_label.format(symbol=symbol))
+        ax.ticklabel_format(axis="y", useOffset=False)
+        if multi:
+            legend_outside(ax, fontsize=6)
+    return _save(fig, path)
 
 
 def _save(fig, path: Path) -> Path:

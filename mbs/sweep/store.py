@@ -25,9 +25,11 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import __version__
 from ..atomic import atomic_output, atomic_write_text, owner_alive, owner_tag, remove_stale
-
-STAGES = ("differential", "encased")
+from ..metrics import DIRECTIONS, FORCE_METRICS, STAGE_METRICS, STAGES
+from ..spectra import GROUPS
+from ..units import SI_UNITS
 
 
 def _jsonable(x):
@@ -150,7 +152,6 @@ class ResultStore:
 
     # -- manifest -------------------------------------------------------------------------
     def write_manifest(self, spec, cases, dims) -> dict:
-        from .. import __version__
         manifest = {
             "title": spec.title, "solver": spec.solver, "mode": spec.mode, "fields": spec.fields,
             "scales": {p.path: p.scale for p in spec.parameters}, "kinds": {p.path: p.kind for p in spec.parameters},
@@ -188,85 +189,37 @@ class ResultStore:
 
     # -- combined view --------------------------------------------------------------------
     def combined(self, manifest: dict | None = None):
-        """One xarray Dataset over the sweep's dimensions; missing and failed cases are NaN."""
+        """One xarray Dataset over the sweep's dimensions; missing and failed cases are NaN.
+
+        One variable per metric of :mod:`mbs.metrics` (force metrics per bearing, stage metrics per
+        stage), the RMS by line origin, the force ranges, and each case's status, key, error and time."""
         import xarray as xr
         manifest = manifest or self.read_manifest()
         dims = [d["name"] for d in manifest["dims"]]
         shape = tuple(d["size"] for d in manifest["dims"])
         recs = {c["key"]: self.read(c["key"]) for c in manifest["cases"]}
-        done = [r for r in recs.values() if r and r["status"] == "done"]
         bearings = []
-        for r in done:
-            bearings += [b for b in r["summary"]["bearing_force_N"] if b not in bearings]
-        nb = len(bearings)
-        rms = np.full(shape + (nb,), np.nan)
-        rms_dyn = np.full(shape + (nb,), np.nan)
-        stat = {k: np.full(shape + (nb, 2), np.nan) for k in ("mean", "min", "max")}
-        B = np.full(shape + (len(STAGES),), np.nan)
-        from ..spectra import GROUPS
-        by_line = np.full(shape + (nb, len(GROUPS)), np.nan)
-        status = np.full(shape, "pending", dtype=object)
-        key = np.full(shape, "", dtype=object)
-        error = np.full(shape, "", dtype=object)
-        elapsed = np.full(shape, np.nan)
+        for r in recs.values():
+            if r and r["status"] == "done":
+                bearings += [b for b in r["summary"]["bearing_force_N"] if b not in bearings]
+        cols = _Columns(shape, len(bearings))
         for c in manifest["cases"]:
-            pos = tuple(c["position"])
-            key[pos] = c["key"]
-            r = recs[c["key"]]
-            if r is None:
-                continue
-            status[pos] = r["status"]
-            elapsed[pos] = r.get("elapsed_s") if r.get("elapsed_s") is not None else np.nan
-            if r["status"] != "done":
-                e = r.get("error", {})
-                error[pos] = f"{e.get('type', '')}: {e.get('message', '')}"
-                continue
-            s = r["summary"]
-            for j, b in enumerate(bearings):
-                bf = s["bearing_force_N"].get(b)
-                if bf is None:
-                    continue
-                rms[pos + (j,)] = bf["rms_resultant"]
-                rms_dyn[pos + (j,)] = bf.get("rms_dynamic", np.nan)   # records of older versions lack it
-                for k in stat:
-                    stat[k][pos + (j,)] = [bf["Z"][k], bf["Y"][k]]
-                lines = s.get("rms_by_line_N", {}).get(b)
-                if lines:
-                    by_line[pos + (j,)] = [lines.get(g, np.nan) for g in GROUPS]
-            for j, st in enumerate(STAGES):
-                if st in s.get("lsc", {}):
-                    B[pos + (j,)] = s["lsc"][st]["B"]
-        coords = {"bearing": bearings, "direction": ["Z", "Y"], "stage": list(STAGES), "line_group": list(GROUPS)}
-        for i, d in enumerate(manifest["dims"]):
-            for f in d["fields"]:
-                vals = [None] * d["size"]
-                for c in manifest["cases"]:
-                    if f in c["values"]:
-                        vals[c["position"][i]] = c["values"][f]
-                if all(isinstance(v, int) and not isinstance(v, bool) for v in vals):
-                    arr = np.array(vals, dtype=np.int64)
-                elif all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals):
-                    arr = np.array(vals, dtype=float)
-                else:
-                    arr = np.array([str(v) for v in vals], dtype=object)
-                attrs = {"scale": manifest["scales"].get(f, "list")}
-                kind = manifest["kinds"].get(f)
-                if kind:
-                    from ..units import SI_UNITS
-                    attrs["units"] = SI_UNITS.get(kind, "")
-                coords[f] = (d["name"], arr, attrs)
+            cols.fill(tuple(c["position"]), c["key"], recs[c["key"]], bearings)
+        coords = {"bearing": bearings, "direction": list(DIRECTIONS), "stage": list(STAGES), "line_group": list(GROUPS),
+                  **_field_coords(manifest)}
         vd = lambda a, extra=(): (tuple(dims) + extra, a)  # noqa: E731
         ds = xr.Dataset(
-            {"rms_resultant": (*vd(rms, ("bearing",)), {"units": "N", "long_name": "RMS resultant bearing force (Eq. 31)"}),
-             "rms_dynamic": (*vd(rms_dyn, ("bearing",)), {"units": "N", "long_name": "RMS resultant of the dynamic bearing force (Eq. 31, mean removed)"}),
-             "B": (*vd(B, ("stage",)), {"units": "1", "long_name": "load sharing coefficient B of the stage (Eq. 30)"}),
-             "rms_by_line": (*vd(by_line, ("bearing", "line_group")),
+            {**{m.name: (*vd(cols.force[m.name], ("bearing",)), {"units": m.unit, "long_name": m.label})
+                for m in FORCE_METRICS},
+             **{m.name: (*vd(cols.stage[m.name], ("stage",)), {"units": m.unit, "long_name": m.label})
+                for m in STAGE_METRICS},
+             "rms_by_line": (*vd(cols.by_line, ("bearing", "line_group")),
                              {"units": "N", "long_name": "RMS resultant (Eq. 31) by line origin: static, rotation "
                                                          "orders, mesh orders (quadrature parts, mbs.spectra)"}),
              **{f"bearing_force_{k}": (*vd(v, ("bearing", "direction")), {"units": "N", "long_name": f"{k} bearing force"})
-                for k, v in stat.items()},
-             "status": vd(status.astype(str)), "case_key": vd(key.astype(str)), "error": vd(error.astype(str)),
-             "elapsed_s": (*vd(elapsed), {"units": "s"})},
+                for k, v in cols.stat.items()},
+             "status": vd(cols.status.astype(str)), "case_key": vd(cols.key.astype(str)),
+             "error": vd(cols.error.astype(str)), "elapsed_s": (*vd(cols.elapsed), {"units": "s"})},
             coords=coords)
         ds.attrs.update({"solver": manifest["solver"], "mode": manifest["mode"], "title": manifest.get("title", ""),
                          "fields": json.dumps(manifest["fields"]), "package_version": manifest.get("package_version", ""),
@@ -283,6 +236,70 @@ class ResultStore:
         return ds
 
 
+class _Columns:
+    """The arrays of the combined view, filled case by case (NaN / "pending" where no record is)."""
+
+    def __init__(self, shape: tuple, n_bearings: int):
+        self.force = {m.name: np.full(shape + (n_bearings,), np.nan) for m in FORCE_METRICS}
+        self.stat = {k: np.full(shape + (n_bearings, len(DIRECTIONS)), np.nan) for k in ("mean", "min", "max")}
+        self.stage = {m.name: np.full(shape + (len(STAGES),), np.nan) for m in STAGE_METRICS}
+        self.by_line = np.full(shape + (n_bearings, len(GROUPS)), np.nan)
+        self.status = np.full(shape, "pending", dtype=object)
+        self.key = np.full(shape, "", dtype=object)
+        self.error = np.full(shape, "", dtype=object)
+        self.elapsed = np.full(shape, np.nan)
+
+    def fill(self, pos: tuple, key: str, r: dict | None, bearings: list) -> None:
+        self.key[pos] = key
+        if r is None:
+            return
+        self.status[pos] = r["status"]
+        self.elapsed[pos] = r.get("elapsed_s") if r.get("elapsed_s") is not None else np.nan
+        if r["status"] != "done":
+            e = r.get("error", {})
+            self.error[pos] = f"{e.get('type', '')}: {e.get('message', '')}"
+            return
+        s = r["summary"]
+        for j, b in enumerate(bearings):
+            bf = s["bearing_force_N"].get(b)
+            if bf is None:
+                continue
+            for m in FORCE_METRICS:       # records of older versions may lack a metric: NaN
+                self.force[m.name][pos + (j,)] = bf.get(m.name, np.nan)
+            for k in self.stat:
+                self.stat[k][pos + (j,)] = [bf[d][k] for d in DIRECTIONS]
+            lines = s.get("rms_by_line_N", {}).get(b)
+            if lines:
+                self.by_line[pos + (j,)] = [lines.get(g, np.nan) for g in GROUPS]
+        for j, st in enumerate(STAGES):
+            if st in s.get("lsc", {}):
+                for m in STAGE_METRICS:
+                    self.stage[m.name][pos + (j,)] = s["lsc"][st][m.name]
+
+
+def _field_coords(manifest: dict) -> dict:
+    """The swept fields as coordinates along their dimensions (int, float or text; SI units)."""
+    coords = {}
+    for i, d in enumerate(manifest["dims"]):
+        for f in d["fields"]:
+            vals = [None] * d["size"]
+            for c in manifest["cases"]:
+                if f in c["values"]:
+                    vals[c["position"][i]] = c["values"][f]
+            if all(isinstance(v, int) and not isinstance(v, bool) for v in vals):
+                arr = np.array(vals, dtype=np.int64)
+            elif all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals):
+                arr = np.array(vals, dtype=float)
+            else:
+                arr = np.array([str(v) for v in vals], dtype=object)
+            attrs = {"scale": manifest["scales"].get(f, "list")}
+            kind = manifest["kinds"].get(f)
+            if kind:
+                attrs["units"] = SI_UNITS.get(kind, "")
+            coords[f] = (d["name"], arr, attrs)
+    return coords
+
+
 def summary_curves(ds, status: dict) -> dict:
     """The curves of the combined view as nested lists over its dimensions (JSON)."""
     dims = [d for d in ds["status"].dims]
@@ -291,8 +308,8 @@ def summary_curves(ds, status: dict) -> dict:
         "fields": json.loads(ds.attrs["fields"]), "dims": dims,
         "coords": {f: ds[f].values.tolist() for f in json.loads(ds.attrs["fields"])},
         "counts": {k: len(v) for k, v in status.items()},
-        "rms_resultant_N": {b: ds["rms_resultant"].sel(bearing=b).values.tolist() for b in ds["bearing"].values.tolist()},
-        "rms_dynamic_N": {b: ds["rms_dynamic"].sel(bearing=b).values.tolist() for b in ds["bearing"].values.tolist()},
-        "B": {st: ds["B"].sel(stage=st).values.tolist() for st in STAGES},
+        **{m.curve: {b: ds[m.name].sel(bearing=b).values.tolist() for b in ds["bearing"].values.tolist()}
+           for m in FORCE_METRICS},
+        **{m.curve: {st: ds[m.name].sel(stage=st).values.tolist() for st in STAGES} for m in STAGE_METRICS},
         "failed": [{"key": c["key"], "values": c["values"], "error": c["error"].get("message", "")} for c in status["failed"]],
     }
