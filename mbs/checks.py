@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .coupling import rot
+from .frames import rot
 
 MOTIONS = ("translate_X", "translate_Y", "translate_Z", "rotate_X", "tilt_Y", "tilt_Z")
 RIGID_TOL = 1e-10       # round-off of sums of products of ~1e10 N/m entries: measured ≤ 1e-15 on the default

@@ -28,20 +28,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-J2 = np.array([[0.0, -1.0], [1.0, 0.0]])
+from .frames import J2, rot, rotate_histories
+
 N_PHI = 8          # carrier-angle samples: exact for the harmonics 0..2 of an exact crossing law
 LAWS = ("exact", "paper")
-
-
-def rot(a: float) -> np.ndarray:
-    """2×2 rotation by ``a`` [rad] from H towards V."""
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s], [s, c]])
-
-
-def rotate_histories(F: np.ndarray, c: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """R(φ(t))·F for (2, T) histories with c = cos φ, s = sin φ."""
-    return np.vstack([c * F[0] - s * F[1], s * F[0] + c * F[1]])
 
 
 @dataclass

@@ -19,7 +19,8 @@ import numpy as np
 from .config import LumpedStage
 from .gears import MeshStiffness
 from .model import Bearing, Body, GearTrain, Load, Mesh, Support, TorsionSpring
-from .stage import planet_angles, planet_ring_line, sun_planet_line, e_r, e_t, mesh_phases
+from .frames import e_r, e_t
+from .stage import mesh_phases, planet_angles, planet_ring_line, sun_planet_line
 
 
 def build_lumped_stage(p: LumpedStage, gravity: float = 0.0) -> GearTrain:

@@ -21,13 +21,7 @@ import math
 
 import numpy as np
 
-
-def e_r(a: float) -> np.ndarray:
-    return np.array([math.cos(a), math.sin(a)])
-
-
-def e_t(a: float) -> np.ndarray:
-    return np.array([-math.sin(a), math.cos(a)])
+from .frames import e_r, e_t
 
 
 def planet_angles(n_planets: int) -> list[float]:

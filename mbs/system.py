@@ -19,7 +19,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .coupling import J2, Coupling, rigid_transport_rows, rot  # noqa: F401  (rot, J2: shared helpers)
+from .coupling import Coupling, rigid_transport_rows
+from .frames import J2, rot
 from .lines import Lines
 from .model import GearTrain
 

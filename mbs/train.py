@@ -25,7 +25,8 @@ from .config import GearboxConfig
 from .kinematics import Kinematics, compound_kinematics
 from .layout import derive_stations
 from .model import Bearing, Body, GearTrain, Load, Mesh, Support, TorsionSpring
-from .stage import e_r, e_t, mesh_phases, planet_angles, planet_ring_line, sun_planet_line
+from .frames import e_r, e_t
+from .stage import mesh_phases, planet_angles, planet_ring_line, sun_planet_line
 from .units import ConfigError
 
 

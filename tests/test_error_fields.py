@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from mbs.config import loads
-from mbs.stage import e_r, e_t
+from mbs.frames import e_r, e_t
 from mbs.train import build_train, iso1328_tolerances
 from mbs.units import ConfigError
 

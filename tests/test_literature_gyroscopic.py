@@ -85,10 +85,11 @@ import pytest
 import scipy.linalg as sla
 
 from mbs.config import LumpedStage
+from mbs.frames import rot
 from mbs.lumped import build_lumped_stage
 from mbs.model import Bearing, Body, GearTrain, Support
 from mbs.solvers.modal import run_modal
-from mbs.system import assemble, rot
+from mbs.system import assemble
 
 from test_literature_planetary import CP12_ALPHA, CP12_PARAMS, CP12_RADII, closed_geometry
 
