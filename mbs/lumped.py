@@ -18,7 +18,7 @@ import numpy as np
 
 from .config import LumpedStage
 from .gears import MeshStiffness
-from .model import Bearing, Body, GearTrain, Load, Mesh, Support, TorsionSpring
+from .model import Bearing, Body, GearMesh, GearTrain, Load, Support, TorsionSpring
 from .frames import e_r, e_t
 from .stage import mesh_phases, planet_angles, planet_ring_line, sun_planet_line
 
@@ -55,11 +55,11 @@ def build_lumped_stage(p: LumpedStage, gravity: float = 0.0) -> GearTrain:
     meshes, bearings = [], []
     for i, psi in enumerate(psis, 1):
         pt, n = sun_planet_line(psi, p.base_radius_sun, p.pressure_angle_sun, sense)
-        meshes.append(Mesh(f"sp{i}", "stage", "external", "s", f"p{i}", pt, n, stiffness(p.k_mesh_sun),
+        meshes.append(GearMesh(f"sp{i}", "stage", "external", "s", f"p{i}", pt, n, stiffness(p.k_mesh_sun),
                            mesh_damping(p.k_mesh_sun, p.I_r2_sun, p.I_r2_planet), f_mesh, g_s[i - 1], planet=i,
                            lever_arms=(p.base_radius_sun, p.base_radius_planet)))
         pt, n = planet_ring_line(psi, p.base_radius_ring, p.pressure_angle_ring, sense)
-        meshes.append(Mesh(f"rp{i}", "stage", "internal", f"p{i}", "r", pt, n, stiffness(p.k_mesh_ring),
+        meshes.append(GearMesh(f"rp{i}", "stage", "internal", f"p{i}", "r", pt, n, stiffness(p.k_mesh_ring),
                            mesh_damping(p.k_mesh_ring, p.I_r2_planet, p.I_r2_ring), f_mesh, g_r[i - 1], planet=i,
                            lever_arms=(p.base_radius_planet, p.base_radius_ring)))
         off = np.zeros(2)

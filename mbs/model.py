@@ -97,7 +97,7 @@ class Body:
 
 
 @dataclass(frozen=True)
-class Mesh:
+class GearMesh:
     """A gear mesh: body ``a`` pushes body ``b`` along the unit line of action ``n``.
 
     The deflection (compression positive) is δ = n·(u_a(p) − u_b(p)) + ε(t),
@@ -194,7 +194,7 @@ class GearTrain:
     """Everything derived from a config that the linear system needs; nothing assembled yet."""
 
     bodies: list[Body]
-    meshes: list[Mesh]
+    meshes: list[GearMesh]
     bearings: list[Bearing]
     torsion_springs: list[TorsionSpring]
     supports: list[Support]
@@ -216,5 +216,5 @@ class GearTrain:
                 return b
         raise KeyError(name)
 
-    def meshes_of(self, stage: str, kind: str) -> list[Mesh]:
+    def meshes_of(self, stage: str, kind: str) -> list[GearMesh]:
         return [m for m in self.meshes if m.stage == stage and m.kind == kind]

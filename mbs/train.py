@@ -24,7 +24,7 @@ from . import gears as G
 from .config import GearboxConfig
 from .kinematics import Kinematics, compound_kinematics
 from .layout import derive_stations
-from .model import Bearing, Body, GearTrain, Load, Mesh, Support, TorsionSpring
+from .model import Bearing, Body, GearMesh, GearTrain, Load, Support, TorsionSpring
 from .frames import e_r, e_t
 from .stage import mesh_phases, planet_angles, planet_ring_line, sun_planet_line
 from .units import ConfigError
@@ -144,7 +144,7 @@ def build_train(cfg: GearboxConfig, case=None, bearing_loads: dict | None = None
     rho = cfg.material.density
     Q = cfg.errors.iso1328_grade
     bodies: list[Body] = []
-    meshes: list[Mesh] = []
+    meshes: list[GearMesh] = []
     bearings: list[Bearing] = []
     springs: list[TorsionSpring] = []
     supports: list[Support] = []
@@ -238,7 +238,7 @@ def build_train(cfg: GearboxConfig, case=None, bearing_loads: dict | None = None
                 te = cfg.errors.te_amplitudes.get(mname, 0.5 * ffa if cfg.errors.transmission_error else 0.0)
                 if te:
                     lines.append((f_mesh, te * np.exp(1j * (cfg.errors.te_phases.get(mname, 0.0) - 2 * math.pi * ph))))
-                meshes.append(Mesh(mname, sname, kind, a.name, bb.name, pt, n, G.MeshStiffness(k, A * 1.0, B * 1.0),
+                meshes.append(GearMesh(mname, sname, kind, a.name, bb.name, pt, n, G.MeshStiffness(k, A * 1.0, B * 1.0),
                                    c, f_mesh, ph, tuple(lines), planet=i))
         stage_info[sname] = dict(n_planets=st.n_planets, sun=sun, ring=ring, planets=[p.name for p in planets],
                                  R=R, eps_alpha_sp=eps_sp, eps_alpha_rp=eps_rp, eps_beta=eps_b, k_sp=kbar_sp,
