@@ -34,7 +34,7 @@
 
 Lengths are quantity strings ("3 um") or multiples of the member's ISO 1328 tolerance ("0.5 tol":
 F_r/2 for an eccentricity, f_pt at the pin circle for a pin, f_fα/2 for a transmission error; see
-:func:`mbs.train.iso1328_tolerances`).  Distributions: ``uniform`` (low, high), ``normal`` (mean,
+:func:`mbs.train_rules.iso1328_tolerances`).  Distributions: ``uniform`` (low, high), ``normal`` (mean,
 std), ``truncnormal`` (mean, std, low, high), ``rayleigh`` (scale: the amplitude of a 2-D isotropic
 Gaussian with that standard deviation per axis) and ``fixed`` (value); amplitudes must be >= 0.
 A family that the study does not list keeps the gearbox config's deterministic errors; a listed family

@@ -61,7 +61,7 @@ class Variable:
 
 def variables(study: MonteCarloStudy, cfg=None) -> list[Variable]:
     """The study's variables in draw order (families as written, members as listed)."""
-    from ..train import iso1328_tolerances
+    from ..train_rules import iso1328_tolerances
     cfg = cfg or study.config()
     tol = iso1328_tolerances(cfg, study.grade)
     tol_key = {"eccentricity": "eccentricity", "pin_position": "pin", "transmission_error": "transmission_error"}
