@@ -90,8 +90,8 @@ class SweepSpec:
 
 # ---------------------------------------------------------------------------------------- schema
 def _sections():
-    from ..config import _SECTIONS, LumpedStage
-    return {**_SECTIONS, "lumped_stage": LumpedStage}
+    from ..config_sections import SECTIONS, LumpedStage
+    return {**SECTIONS, "lumped_stage": LumpedStage}
 
 
 def field_info(path: str) -> dict | None:
