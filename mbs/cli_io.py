@@ -171,10 +171,6 @@ def staged_output(out):
         shutil.rmtree(tmp, ignore_errors=True)
 
 
-def interactive() -> bool:
-    return sys.stderr.isatty()
-
-
 _SHOWN: set = set()
 
 

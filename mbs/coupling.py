@@ -156,9 +156,3 @@ def rigid_transport_rows(master_xyz: np.ndarray, point_xyz: np.ndarray) -> np.nd
     rows[0, 2], rows[0, 3], rows[0, 4] = 1.0, d[1], -d[0]          # H = global Z
     rows[1, 1], rows[1, 5], rows[1, 3] = 1.0, d[0], -d[2]          # V = global Y
     return rows
-
-
-def rigid_displacement(t: np.ndarray, theta: np.ndarray, points_xyz: np.ndarray) -> np.ndarray:
-    """Global X, Y, Z displacement of a rigid motion (translation t, small rotation θ about the origin)
-    at points (k, 3)."""
-    return np.asarray(t, float)[None, :] + np.cross(np.asarray(theta, float)[None, :], np.atleast_2d(points_xyz))

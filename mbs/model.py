@@ -215,6 +215,3 @@ class GearTrain:
             if b.name == name:
                 return b
         raise KeyError(name)
-
-    def meshes_of(self, stage: str, kind: str) -> list[GearMesh]:
-        return [m for m in self.meshes if m.stage == stage and m.kind == kind]

@@ -123,11 +123,6 @@ def build(cls, table: dict, path: str = ""):
     return obj
 
 
-def check_defaults(cls, path: str = ""):
-    """Validate the defaults of ``cls`` as if they had been read from a file (used by tests)."""
-    return build(cls, {}, path)
-
-
 def to_table(obj) -> dict:
     """Dataclass -> plain nested dict of SI values (for provenance and resolved-config output)."""
     out = {}
@@ -144,16 +139,3 @@ def to_table(obj) -> dict:
         else:
             out[f.name] = v
     return out
-
-
-def describe(cls, prefix: str = "") -> list[tuple[str, str, str]]:
-    """(dotted name, kind, doc) of every option, for documentation."""
-    rows = []
-    hints = typing.get_type_hints(cls)
-    for f in dataclasses.fields(cls):
-        name = f"{prefix}{f.name}"
-        if dataclasses.is_dataclass(hints[f.name]):
-            rows += describe(hints[f.name], name + ".")
-        else:
-            rows.append((name, f.metadata.get("kind") or "", f.metadata.get("doc", "")))
-    return rows

@@ -305,8 +305,3 @@ class Results:
             from .plots import standard_figures
             standard_figures(self, out)
         return out
-
-    @staticmethod
-    def load_summary(out_dir) -> dict:
-        return json.loads((Path(out_dir) / "summary.json").read_text())
-

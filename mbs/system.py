@@ -100,11 +100,6 @@ class LinearSystem:
         """Velocity matrix C_b + C_m + Ω G (time average)."""
         return self.Cb + self.Cm + self.Omega * self.G
 
-    @property
-    def is_lti(self) -> bool:
-        """No periodic bearing/support law (meshes aside): the paper's method is an LTI solve."""
-        return not self.frame_harmonics
-
     def index(self, name: str) -> int:
         try:
             return self._index[name]

@@ -9,12 +9,10 @@ Identical thread counts make serial and distributed runs identical bit for bit.
 from __future__ import annotations
 
 import ctypes
-import os
 from contextlib import contextmanager
 
 THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "VECLIB_MAXIMUM_THREADS",
                "NUMEXPR_NUM_THREADS")
-
 
 
 def _libraries():
@@ -86,7 +84,3 @@ def single_thread():
 
 def worker_environ() -> dict:
     return {v: "1" for v in THREAD_VARS}
-
-
-def set_environ():
-    os.environ.update(worker_environ())
