@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 COLUMNS_PER_BLOCK = 512       # rows of a block product: with 256 samples its result (0.5 MB) stays in the 2 MB
-                              # L2 cache of a core (measured 1056 samples/s per core; 2048 rows: 895 /s)
+                              # L2 cache of a core (rates per block size: tests/benchmarks/bench_montecarlo.py)
 DTYPES = {"single": np.float32, "double": np.float64}
 #: singular values kept, relative to the largest, when a table is factored: below float32 round-off for
 #: "single"; for "double" only the exact null space (the units span fewer directions than there are

@@ -1,4 +1,4 @@
-"""Parametric sweeps of the gearbox model (issue 6).
+"""Parametric sweeps of the gearbox model.
 
 The pieces are separate and small (OpenMDAO style: describe → generate → run → record):
 
