@@ -16,9 +16,12 @@ from pathlib import Path
 
 import numpy as np
 
+from . import api
 from .campbell_plot import campbell_figure
 from .config import GearboxConfig
 from .kinematics import compound_kinematics
+from .sweep.grid import modal_grid
+from .units import ConfigError
 
 ORDERS = ("f1", "2f1", "f2", "2f2", "3f2", "fH", "fp", "fs1", "fr1", "fs2", "fm", "fr2")
 
@@ -62,32 +65,21 @@ LIGHT_DAMPING = 0.3     # modes damped more than this cannot build a resonance w
 def run_campbell(cfg: GearboxConfig, speeds_rpm, n_modes: int = 40, theory: str | None = None,
                  progress: bool = False, case=None) -> CampbellResults:
     """Natural frequencies at each input speed (bearings recomputed at each speed)."""
-    from . import api
-    from .solvers.modal import run_modal
     speeds = np.asarray(speeds_rpm, float)
     if np.any(speeds <= 0):
-        from .units import ConfigError
         raise ConfigError("campbell --speeds: speeds must be > 0 r/min (journal bearings need rotation)")
     if case is None:
         case = api.load_case(cfg)
     bearings = cfg.bearings if theory is None else dataclasses.replace(cfg.bearings, theory=theory)
-    F, Z, exc = [], [], {k: [] for k in ORDERS}
-    it = speeds
-    if progress:
-        from .progress import track
-        it = track(speeds, "Campbell: speeds")
-    for n in it:
-        c = dataclasses.replace(cfg, operating=dataclasses.replace(cfg.operating, input_speed=n * 2 * math.pi / 60),
-                                bearings=bearings)
-        md = run_modal(api.build_system(c, case=case))
-        F.append(md.natural_frequencies_Hz[:n_modes])
-        Z.append(md.damping_ratios[:n_modes])
-        for k, v in excitation(c).items():
-            exc[k].append(v)
-    m = min(len(f) for f in F)
-    F = np.array([f[:m] for f in F])
-    Z = np.array([z[:m] for z in Z])
-    exc = {k: np.array(v) for k, v in exc.items()}
+
+    def config_at(n):
+        return dataclasses.replace(cfg, operating=dataclasses.replace(cfg.operating, input_speed=n * 2 * math.pi / 60),
+                                   bearings=bearings)
+
+    F, Z = modal_grid(speeds, lambda n: api.build_system(config_at(n), case=case), n_modes, "Campbell: speeds",
+                      progress)
+    lines = [excitation(config_at(n)) for n in speeds]
+    exc = {k: np.array([ln[k] for ln in lines]) for k in ORDERS}
     return CampbellResults(speeds, F, Z, exc, find_crossings(speeds, F, exc, Z))
 
 

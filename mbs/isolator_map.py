@@ -15,7 +15,12 @@ from typing import Callable
 
 import numpy as np
 
+from . import api
 from .config import GearboxConfig
+from .sweep.grid import modal_grid
+from .system import assemble
+from .train import build_train
+from .units import ConfigError
 
 EXCITATIONS = ("f1", "f2", "fH", "fp", "fr1", "fs2", "fm")
 
@@ -80,11 +85,6 @@ def run_isolator_map(cfg: GearboxConfig, parameter: str, values, case_factory: C
     ``case_factory(n_isolators, k_radial_N_m, c_radial_Ns_m) -> CaseSuperelement`` defaults to the
     two-level reduced twin-layer case of :mod:`reduced_case`.
     """
-    from . import api
-    from .solvers.modal import run_modal
-    from .system import assemble
-    from .train import build_train
-    from .units import ConfigError
     if parameter not in ("isolator_stiffness_N_m", "n_isolators"):
         raise ConfigError("isolator-map: parameter must be isolator_stiffness_N_m or n_isolators")
     values = np.asarray(values, float)
@@ -93,7 +93,7 @@ def run_isolator_map(cfg: GearboxConfig, parameter: str, values, case_factory: C
     if parameter == "isolator_stiffness_N_m" and np.any(values <= 0):
         raise ConfigError("isolator-map --stiffness: isolator stiffness must be > 0")
     if case_factory is None:
-        from reduced_case import default_case
+        from reduced_case import default_case   # the reduced-case pipeline (gmsh, FE) only when no case is given
 
         def case_factory(n, k, c):
             return default_case(n_isolators=n, k_radial_N_m=k, c_radial_Ns_m=c)
@@ -101,21 +101,13 @@ def run_isolator_map(cfg: GearboxConfig, parameter: str, values, case_factory: C
     base = api.build_system(cfg, case=base_case)
     loads = {b.name: b.info.get("load_N") for b in base.bearings if b.info.get("load_N") is not None}
     loads = {k: np.asarray(v) for k, v in loads.items()}
-    F, Z = [], []
-    it = values
-    if progress:
-        from .progress import track
-        it = track(values, f"isolator map: {parameter}")
-    for v in it:
+
+    def system_at(v):
         n = int(v) if parameter == "n_isolators" else cfg.case.n_isolators
         k = float(v) if parameter == "isolator_stiffness_N_m" else cfg.case.isolator_stiffness
-        case = case_factory(n, k, cfg.case.isolator_damping)
-        md = run_modal(assemble(build_train(cfg, case, loads)))
-        F.append(md.natural_frequencies_Hz[:n_modes])
-        Z.append(md.damping_ratios[:n_modes])
-    m = min(len(f) for f in F)
-    F = np.array([f[:m] for f in F])
-    Z = np.array([z[:m] for z in Z])
+        return assemble(build_train(cfg, case_factory(n, k, cfg.case.isolator_damping), loads))
+
+    F, Z = modal_grid(values, system_at, n_modes, f"isolator map: {parameter}", progress)
     exc = {k: float(base.frequencies_Hz[k]) for k in EXCITATIONS if k in base.frequencies_Hz}
     nearest = {k: F[np.arange(len(values)), np.abs(F - f).argmin(axis=1)] for k, f in exc.items()}
     return IsolatorMap(parameter, values, F, Z, exc, nearest)
