@@ -18,7 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .results import DIRECTIONS, Results
+from .metrics import DIRECTIONS
+from .results import Results
 
 REFERENCES = ("exact", "fourier")
 TOLERANCE = 0.01          # transient vs a steady state on RMS and LSC: "agree" within 1 %

@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 
 from .plot_style import colours, legend_outside, mark_frequencies, mean_dwarfs, stem_spectrum, window_note
-from .results import DIRECTIONS
+from .metrics import DIRECTIONS
 
 _MARKS = ("f1", "f2", "fH", "fp", "fr1", "fs2", "fm", "fr2")
 _LS = {"transient": "-", "exact": "--", "fourier": ":"}
