@@ -1,7 +1,7 @@
 """Build the compound gear train (bodies, meshes, bearings, couplings) from a config.
 
-Every quantity the paper does not give is derived here by a named rule; each
-derivation is recorded in ``GearTrain.derivations`` as
+Every quantity the paper does not give is derived here by a named rule (the rules themselves
+in :mod:`mbs.train_rules`); each derivation is recorded in ``GearTrain.derivations`` as
 ``(quantity, value, unit, rule)`` so ``gearbox info`` can show it, and any
 of them can be replaced through ``[overrides]`` (``mass.s1``, ``inertia.c``,
 ``k_mesh.sp1``, ``c_mesh.rm2``, ``k_torsion.f1-s2``, ``k_support.r1``).
@@ -11,6 +11,9 @@ g2, f2`` (torsion only); encased stage ``s2, m1..mM, r2``; carrier ``c``.
 Bearing names: ``input``, ``output`` (carrier journals), ``planet_diff_i``,
 ``planet_enc_j``.  Mesh names: ``sp_i``, ``rp_i`` (differential), ``sm_j``,
 ``rm_j`` (encased).
+
+One builder per part, in the order the derivations are listed: each stage (bodies, then meshes),
+the floating members, the carrier, the tooth couplings, the supports, the journal bearings.
 """
 from __future__ import annotations
 
