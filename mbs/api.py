@@ -8,12 +8,16 @@
 """
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
+import scipy.linalg as sla
 
 from .config import GearboxConfig, load
-from .results import Results
+from .results import Results, static_element_loads
 from .system import LinearSystem, assemble
 from .train import build_train
+from .units import ConfigError
 
 
 def load_config(path=None) -> GearboxConfig:
@@ -39,8 +43,6 @@ CASE_MASTERS = ("in", "out", "m1", "m2", "m3", "m4", "m5")
 
 def check_case_masters(case, path):
     """``case`` if it carries the Y and Z DOFs of every master the train attaches to, else a ConfigError."""
-    from pathlib import Path
-    from .units import ConfigError
     names = set(case.dof_names)
     for m in CASE_MASTERS:
         if f"{m}.Y" not in names or f"{m}.Z" not in names:
@@ -74,7 +76,6 @@ def _bearing_loads(system: LinearSystem) -> dict:
     """Static loads [N] of the films whose coefficients depend on them: the planet bearings, and the
     carrier journals when the bearing law is exact (with the paper's Eq. 5 the static state carries the
     carrier's weight as a turning load, so the lever-rule estimate of the train builder is kept)."""
-    from .results import static_element_loads
     loads = static_element_loads(system)
     journals = system.train is not None and system.train.frame_coupling == "exact"
     return {b.name: loads[b.name] for b in system.bearings
@@ -103,7 +104,6 @@ class UnstableSystem(ValueError):
 
 def check_stability(system: LinearSystem) -> None:
     """Raise :class:`UnstableSystem` naming the mode if any LTI eigenvalue has a positive real part."""
-    import scipy.linalg as sla
     from .solvers.modal import run_modal, state_matrix
     lam = sla.eigvals(state_matrix(system.M, system.D, system.K))   # no vectors: ~3x cheaper
     if not np.any(lam.real > 1e-9 * np.maximum(1.0, np.abs(lam))):
@@ -123,7 +123,6 @@ def run(cfg: GearboxConfig, solver: str = "fourier", system: LinearSystem | None
     inertial frame.  Unstable linear models are reported, never solved.
     """
     if solver not in SOLVERS:
-        from .units import ConfigError
         raise ConfigError(f"solver: {solver!r} is not available; choose one of {', '.join(SOLVERS)}")
     system = system or build_system(cfg)
     check_stability(system)

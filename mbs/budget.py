@@ -19,6 +19,7 @@ import os
 import shutil
 from pathlib import Path
 
+from .kinematics import compound_kinematics
 from .units import ConfigError
 
 BASE_B = 350e6
@@ -73,7 +74,6 @@ def check_memory(cfg, solver: str, n_dof: int, n_periods: int | None = None, win
     T = samples(cfg, n_periods)
     settle = 0
     if solver == "transient" and settle_auto and cfg.lumped_stage is None:
-        from .kinematics import compound_kinematics
         settle = int(compound_kinematics(cfg).frequencies_Hz["f1"] * cfg.solver.samples_per_period)  # ≤ 1 s chunk
     per = estimate_bytes(solver, T, n_dof, settle)
     limit = available_bytes()

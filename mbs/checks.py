@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from .frames import rot
+from .results import coupling_forces, static_element_loads, static_response
 
 MOTIONS = ("translate_X", "translate_Y", "translate_Z", "rotate_X", "tilt_Y", "tilt_Z")
 RIGID_TOL = 1e-10       # round-off of sums of products of ~1e10 N/m entries: measured ≤ 1e-15 on the default
@@ -166,7 +167,6 @@ def _mean_fixed_forces(system):
     """Mean global (Z, Y) forces [N] of every coupling over one carrier revolution of the static state,
     the static response, and its mean mesh forces k̄·(w·X̄) (the static state has no mesh-frequency line,
     so that is the mean of k(t)·δ(t) exactly; sampling k(t) on the revolution's grid would alias it)."""
-    from .results import coupling_forces, static_response
     resp = static_response(system)
     F = {k: v.mean(axis=1) for k, v in coupling_forces(resp, system.couplings).items()}
     P = {m.name: m.k_mean * float(m.w @ resp.q_static) for m in system.meshes}
@@ -208,8 +208,7 @@ def static_checks(system) -> list[Check]:
     # the linear model's centripetal term Ω²K_ω q̄ on the static twist: the centrifugal force follows a planet
     # that turns with the carrier but acts at its nominal point (the moment of the DC force at the displaced
     # point is second order and not in the model): a real, tiny term of the linear equations (~1e-6 T_out)
-    from .checks import rigid_motion as _rm
-    r_rot = _rm(system, "rotate_X", 0.0)
+    r_rot = rigid_motion(system, "rotate_X", 0.0)
     T_inertia = -float(r_rot @ (system.Omega ** 2 * (system.Komega @ q0)))
     scale = max(abs(T_in), 1e-9)
     total = T_applied + T_case + T_drive + T_weight + T_inertia
@@ -228,7 +227,6 @@ def static_checks(system) -> list[Check]:
 def _planet_check(system, P, q0) -> Check:
     """Each planet bearing's mean load in its own frame (the results' law) = its mesh reactions + its
     weight (fixed frame) or centrifugal force on its mean position (carrier frame)."""
-    from .results import static_element_loads
     tr = system.train
     loads = static_element_loads(system)
     worst, name = 0.0, ""

@@ -9,11 +9,12 @@ from typing import Optional
 
 import typer
 
-from .cli_app import CONFIG, OUT, app, load_config, summary_text
+from .cli_app import CONFIG, OUT, app, summary_text
 from .cli_io import check_out
 from .cli_io import fail as _fail
 from .cli_io import guard as _guard
 from .cli_io import staged_output as _staged_output
+from .config import load
 from .units import ConfigError
 
 
@@ -29,7 +30,7 @@ def run(config: Optional[Path] = CONFIG, out: Path = OUT,
     with _guard():
         check_out(out)
         parse_choice(solver, "--solver", api.SOLVERS)
-        cfg = load_config(config)
+        cfg = load(config)
         check_memory(cfg, solver, 43, settle_auto=True)     # the train's DOFs: a lower bound before the build
         check_disk(out, cfg)
         with status("building the coupled system"):
@@ -59,7 +60,7 @@ def modes(config: Optional[Path] = CONFIG, out: Path = OUT,
     with _guard():
         check_out(out)
         parse_count(count, Spec("--count", None, "", 1.0, 1, 10 ** 5, integer=True))
-        cfg = load_config(config)
+        cfg = load(config)
         with status("building the coupled system"):
             system = api.build_system(cfg)
         with status("modal analysis"):
@@ -106,7 +107,7 @@ def info(config: Optional[Path] = CONFIG,
     """Kinematics, characteristic frequencies and the derived model parameters with their rules."""
     from .kinematics import compound_kinematics
     with _guard():
-        cfg = load_config(config)
+        cfg = load(config)
         if cfg.lumped_stage is not None:
             _fail("info: the lumped single stage has no compound kinematics")
         kin = compound_kinematics(cfg)
@@ -144,7 +145,7 @@ def check(config: Optional[Path] = CONFIG, out: Path = OUT):
     from .checks import run_checks, write_checks
     with _guard():
         check_out(out)
-        cfg = load_config(config)
+        cfg = load(config)
         system = api.build_system(cfg)
         checks = run_checks(system)
         with _staged_output(out) as tmp:
@@ -194,7 +195,7 @@ def campbell(config: Optional[Path] = CONFIG, out: Path = OUT,
         speeds_rpm = parse_values(speeds, SPEEDS) / SPEEDS.factor
         parse_count(modes_count, Spec("--modes", None, "", 1.0, 1, 2000, integer=True))
         parse_choice(theory, "--theory", ("short", "finite"))
-        cfg = load_config(config)
+        cfg = load(config)
         res = run_campbell(cfg, speeds_rpm, n_modes=modes_count, theory=theory, progress=True)
         with _staged_output(out) as tmp:
             res.to_json(tmp / "campbell.json")
@@ -223,7 +224,7 @@ def isolator_map(config: Optional[Path] = CONFIG, out: Path = OUT,
         check_out(out)
         ks = parse_values(stiffness, ISOLATOR_STIFFNESS)
         ns = parse_values(counts, ISOLATOR_COUNTS)
-        cfg = load_config(config)
+        cfg = load(config)
         if cfg.case.model != "reduced":
             raise ConfigError("case.model: the isolator map needs the reduced twin-layer case (model = 'reduced')")
         maps = [run_isolator_map(cfg, "isolator_stiffness_N_m", ks, progress=True),

@@ -1,17 +1,16 @@
-"""The typer app of ``gearbox`` and what its command modules share (arguments, config loading, the
-summary table).  The command modules register on :data:`app`; :mod:`mbs.cli` imports them all.
+"""The typer app of ``gearbox`` and what its command modules share: the ``--threads`` option, the
+CONFIG argument and ``--out`` option, the summary table.  The command modules register on :data:`app`;
+:mod:`mbs.cli` imports them all.
 """
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional
 
 import typer
 from threadpoolctl import threadpool_limits
 from typer.core import TyperGroup
 
 from .cli_io import fail, one_line_usage_errors, print_warnings
-from .config import load
 from .metrics import FORCE_METRICS
 
 # help texts name config tables such as [stl] and [solver]: printed as written, not read as rich markup
@@ -32,11 +31,6 @@ def _threads(threads: int = typer.Option(1, "--threads", envvar="GEARBOX_THREADS
 
 CONFIG = typer.Argument(None, help="gearbox TOML (default: the paper's gearbox, embedded)", show_default=False)
 OUT = typer.Option(Path("out"), "--out", "-o", help="output directory")
-
-
-def load_config(config: Optional[Path]):
-    """The gearbox config of a command: ``config`` over the embedded default (the default when None)."""
-    return load(config)
 
 
 def summary_text(s: dict) -> str:

@@ -7,11 +7,12 @@ from typing import Optional
 
 import typer
 
-from .cli_app import CONFIG, OUT, app, load_config, summary_text
+from .cli_app import CONFIG, OUT, app, summary_text
 from .cli_io import check_out
 from .cli_io import guard as _guard
 from .cli_io import staged_output as _staged_output
 from .cli_parse import Spec, parse_choice, parse_count, parse_quantity
+from .config import load
 from .units import ConfigError
 
 PERIODS = typer.Option(None, "--periods", help="recorded window in differential mesh periods (default: [solver] n_mesh_periods)")
@@ -92,7 +93,7 @@ def transient(config: Optional[Path] = CONFIG, out: Path = OUT, periods: Optiona
     from .progress import status
     with _guard():
         check_out(out)
-        cfg = load_config(config)
+        cfg = load(config)
         opts = _options(cfg, periods, settle, initial, contact_loss, runup)
         _preflight(cfg, out, opts, ("transient",))
         with status("building the coupled system"):
@@ -131,7 +132,7 @@ def compare(config: Optional[Path] = CONFIG, out: Path = OUT, periods: Optional[
         check_out(out)
         parse_choice(against, "--against", tuple(AGAINST))
         refs = AGAINST[against]
-        cfg = load_config(config)
+        cfg = load(config)
         opts = _options(cfg, periods, settle, initial, False, 0.0)
         _preflight(cfg, out, opts, ("transient",) + refs)
         with status("building the coupled system"):

@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .units import ConfigError
+
 
 @dataclass(frozen=True)
 class Stations:
@@ -65,6 +67,5 @@ def derive_stations(case, face_width_differential: float, rec) -> Stations:
     x_out = rec("station.output_journal", float(points["out"][0]) if "out" in points else g.inner_length, "m",
                 "output bore master of the case")
     if not x_out > x_in:
-        from .units import ConfigError
         raise ConfigError(f"station.output_journal: {x_out:g} m must lie beyond station.input_journal ({x_in:g} m)")
     return Stations(x_d, x_e, x_c, x_in, x_out, points)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import typing
+import warnings
 from typing import Any
 
 from .units import SI_UNITS, ConfigError, PlausibilityWarning, to_si
@@ -60,7 +61,6 @@ def _check_number(x: float, meta: dict, path: str) -> float:
         raise ConfigError(f"{path}: {x:g}{u} is out of range, allowed {rng}")
     plaus = meta.get("plausible")
     if plaus and not plaus[0] <= x <= plaus[1]:
-        import warnings
         warnings.warn(f"{path} = {x:g}{u} is outside the plausible range [{plaus[0]:g}, {plaus[1]:g}]{u} "
                       f"({plaus[2]}); accepted", PlausibilityWarning, stacklevel=2)
     return x

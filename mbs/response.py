@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .lines import Phasors
 from .system import LinearSystem
 
 
@@ -79,7 +80,6 @@ class Response:
         2 acceleration [m/s²] (exact from the lines when the solver has them)."""
         R = np.atleast_2d(np.asarray(R, float))
         if self.lines is not None:
-            from .lines import Phasors
             freqs = self.lines.freqs
             amps = (self.lines.amps @ R.T) * ((2j * np.pi * freqs) ** order)[:, None]
             if self._phasors is None or self._phasors.freqs is not freqs:
