@@ -33,6 +33,11 @@ RIGID_TOML = '[case]\nmodel = "rigid"\n'
 REPRODUCTION = Path(os.environ.get("VALIDATION_REPRODUCTION") or (FIGURES / "reproduction"))
 CASE, CASE_NOTE = "reduced", "reduced_case twin-layer case (FE + Craig-Bampton, the committed coarse mesh)"
 
+from mbs import api  # noqa: E402  (after the path above: this tree's mbs)
+from mbs.config import loads  # noqa: E402
+from mbs.reproduce import load_or_run  # noqa: E402
+from mbs.sweep.grid import evaluate_grid  # noqa: E402
+
 
 def savefig(fig, name: str) -> Path:
     p = FIGURES / f"{name}.png"
@@ -70,3 +75,39 @@ def write_result(name: str, data: dict) -> None:
     p = FIGURES / f"{name}.json"
     p.write_text(json.dumps(data, indent=1, default=float))
     print(f"numbers -> {p}")
+
+
+def variant_rows(variants: dict, run_variant, row, baseline) -> list[dict]:
+    """``{"variant": label, **row(results)}`` for each variant (label -> TOML added to the notebook's
+    case), in order, through the one grid loop of :mod:`mbs.sweep.grid`; ``run_variant(toml)`` computes
+    a variant, ``baseline`` (results) stands for the label "baseline"."""
+    def one(item):
+        label, extra = item
+        return {"variant": label, **row(baseline if label == "baseline" else run_variant(extra))}
+    return evaluate_grid(list(variants.items()), one, "variants")
+
+
+def solver_rows(n_periods: int, samples: int, row) -> list[dict]:
+    """The Fourier and the exact solver on one system of the default case on a shorter window (the
+    exact one takes seconds): ``{"variant": ..., **row(results)}`` each."""
+    short = loads(f"[solver]\nn_mesh_periods = {n_periods}\nsamples_per_period = {samples}\n")
+    system = api.build_system(short)
+    exact_kw = dict(tol=1e-6, prune=1e-9) if COARSE else {}
+    runs = (("Fourier (short window)", "fourier", {}), ("exact (short window)", "exact", exact_kw))
+    return evaluate_grid(runs, lambda x: {"variant": x[0], **row(api.run(short, solver=x[1], system=system, **x[2]))},
+                         "solvers")
+
+
+def claim_verdicts(prefixes: tuple) -> list[dict]:
+    """The reproduction's verdicts (``gearbox reproduce``; computed first if missing) on the paper's claims
+    whose id starts with one of ``prefixes``: claim, paper, one verdict per solver, why."""
+    rep, _ = load_or_run(REPRODUCTION, quick=COARSE, progress=False)
+    verdicts = []
+    for r in rep["claims"]:
+        if r["id"].startswith(prefixes):
+            v = {"claim": r["claim"], "paper": r["paper"]}
+            for s_, w in r["verdict"].items():
+                v[s_] = w + (f" / dyn. {r['verdict_dynamic'][s_]}" if "verdict_dynamic" in r else "")
+            v["why"] = (next(iter(r["why"].values())) or "—")[:300]
+            verdicts.append(v)
+    return verdicts

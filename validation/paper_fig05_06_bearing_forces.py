@@ -24,8 +24,8 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(globals().get("__file__", "validation/x.py"))))
-from _common import (CASE, CASE_NOTE, COARSE, FIGURES, REPRODUCTION, savefig,  # noqa: E402
-                     show_table, write_result)
+from _common import (CASE, CASE_NOTE, COARSE, FIGURES, claim_verdicts, savefig, solver_rows,  # noqa: E402
+                     show_table, variant_rows, write_result)
 
 # window in differential mesh periods (f1 = 1944 Hz): 1600 = 0.82 s ≈ 2.1 carrier revolutions
 N_PERIODS, SAMPLES = (400, 16) if COARSE else (1600, 32)
@@ -173,25 +173,19 @@ variants = {
         '[coupling]\ncarrier_tilt = false\ncarrier_bearing_coupling = "paper"\nsupport_reference = "ground"\n'
         'encased_pins = "bore_master"\n',
 }
-sens = []
-for label, extra in variants.items():
-    c = loads(base_toml + extra)
-    r = res if label == "baseline" else api.run(c)
+
+
+def sens_row(r):
     m = metrics(r)
-    sens.append({"variant": label, "output RMS [N]": m["output"]["rms"], "output Z ptp [N]": m["output"]["Z_ptp"],
-                 "output Y ptp [N]": m["output"]["Y_ptp"], "output Z mean [N]": m["output"]["Z_mean"],
-                 "input Z mean [N]": m["input"]["Z_mean"], "enc-1 RMS [N]": m["planet_enc_1"]["rms"],
-                 "enc-1 Z ptp [N]": m["planet_enc_1"]["Z_ptp"]})
+    return {"output RMS [N]": m["output"]["rms"], "output Z ptp [N]": m["output"]["Z_ptp"],
+            "output Y ptp [N]": m["output"]["Y_ptp"], "output Z mean [N]": m["output"]["Z_mean"],
+            "input Z mean [N]": m["input"]["Z_mean"], "enc-1 RMS [N]": m["planet_enc_1"]["rms"],
+            "enc-1 Z ptp [N]": m["planet_enc_1"]["Z_ptp"]}
+
+
+sens = variant_rows(variants, lambda extra: api.run(loads(base_toml + extra)), sens_row, res)
 # The two solvers on one system of the case above, on a shorter window (the exact one takes seconds).
-short = loads(f"[solver]\nn_mesh_periods = {N_PERIODS_EXACT}\nsamples_per_period = {SAMPLES}\n")
-short_system = api.build_system(short)
-exact_kw = dict(tol=1e-6, prune=1e-9) if COARSE else {}
-for label, solver, kw in (("Fourier (short window)", "fourier", {}), ("exact (short window)", "exact", exact_kw)):
-    r = api.run(short, solver=solver, system=short_system, **kw)
-    m = metrics(r)
-    sens.append({"variant": label, "output RMS [N]": m["output"]["rms"], "output Z ptp [N]": m["output"]["Z_ptp"],
-                 "output Y ptp [N]": m["output"]["Y_ptp"], "enc-1 RMS [N]": m["planet_enc_1"]["rms"],
-                 "enc-1 Z ptp [N]": m["planet_enc_1"]["Z_ptp"]})
+sens += solver_rows(N_PERIODS_EXACT, SAMPLES, lambda r: {k: v for k, v in sens_row(r).items() if "mean" not in k})
 show_table(sens)
 
 # %% [markdown]
@@ -214,17 +208,7 @@ show_table(sens)
 # the rules written in its report, on the Fourier and the exact solver.
 
 # %%
-from mbs.reproduce import load_or_run  # noqa: E402
-
-rep, _ = load_or_run(REPRODUCTION, quick=COARSE, progress=False)
-verdicts = []
-for r in rep["claims"]:
-    if r["id"].startswith(("fig5.", "fig6.")):
-        v = {"claim": r["claim"], "paper": r["paper"]}
-        for s_, w in r["verdict"].items():
-            v[s_] = w + (f" / dyn. {r['verdict_dynamic'][s_]}" if "verdict_dynamic" in r else "")
-        v["why"] = (next(iter(r["why"].values())) or "—")[:300]
-        verdicts.append(v)
+verdicts = claim_verdicts(("fig5.", "fig6."))
 show_table(verdicts)
 
 # %%

@@ -23,8 +23,8 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(globals().get("__file__", "validation/x.py"))))
-from _common import (CASE, CASE_NOTE, COARSE, FIGURES, REPRODUCTION, savefig,  # noqa: E402
-                     show_table, write_result)
+from _common import (CASE, CASE_NOTE, COARSE, FIGURES, claim_verdicts, savefig, solver_rows,  # noqa: E402
+                     show_table, variant_rows, write_result)
 
 N_PERIODS, SAMPLES = (200, 16) if COARSE else (1600, 32)
 N_PERIODS_EXACT = 100 if COARSE else 400
@@ -107,20 +107,16 @@ variants = {
         '[coupling]\ncarrier_tilt = false\ncarrier_bearing_coupling = "paper"\nsupport_reference = "ground"\n'
         'encased_pins = "bore_master"\n',
 }
-sens = []
-for label, extra in variants.items():
-    r = res if label == "baseline" else api.run(loads(prefix + solver_toml + extra))
-    o = lsc_rows(r)
-    sens.append({"variant": label, **{k: (f"{v[0]:.3f} – {v[1]:.3f}" if isinstance(v, list) else v)
-                                      for k, v in o.items() if "B" in k or "internal" in k}})
+
+
+def sens_row(r):
+    return {k: (f"{v[0]:.3f} – {v[1]:.3f}" if isinstance(v, list) else v)
+            for k, v in lsc_rows(r).items() if "B" in k or "internal" in k}
+
+
+sens = variant_rows(variants, lambda extra: api.run(loads(prefix + solver_toml + extra)), sens_row, res)
 # The two solvers on one system of the case above, on a shorter window (the exact one takes seconds).
-short = loads(f"[solver]\nn_mesh_periods = {N_PERIODS_EXACT}\nsamples_per_period = {SAMPLES}\n")
-short_system = api.build_system(short)
-exact_kw = dict(tol=1e-6, prune=1e-9) if COARSE else {}
-for label, solver, kw in (("Fourier (short window)", "fourier", {}), ("exact (short window)", "exact", exact_kw)):
-    o = lsc_rows(api.run(short, solver=solver, system=short_system, **kw))
-    sens.append({"variant": label, **{k: (f"{v[0]:.3f} – {v[1]:.3f}" if isinstance(v, list) else v)
-                                      for k, v in o.items() if "B" in k or "internal" in k}})
+sens += solver_rows(N_PERIODS_EXACT, SAMPLES, sens_row)
 show_table(sens)
 
 # %% [markdown]
@@ -143,17 +139,7 @@ show_table(sens)
 # the rules written in its report, on the Fourier and the exact solver.
 
 # %%
-from mbs.reproduce import load_or_run  # noqa: E402
-
-rep, _ = load_or_run(REPRODUCTION, quick=COARSE, progress=False)
-verdicts = []
-for r in rep["claims"]:
-    if r["id"].startswith(("fig7.", "fig8.")):
-        v = {"claim": r["claim"], "paper": r["paper"]}
-        for s_, w in r["verdict"].items():
-            v[s_] = w + (f" / dyn. {r['verdict_dynamic'][s_]}" if "verdict_dynamic" in r else "")
-        v["why"] = (next(iter(r["why"].values())) or "—")[:300]
-        verdicts.append(v)
+verdicts = claim_verdicts(("fig7.", "fig8."))
 show_table(verdicts)
 
 # %%
