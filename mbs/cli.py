@@ -4,7 +4,9 @@ Errors in the input are reported as one line naming the field and the allowed
 range (exit code 2) and nothing is written to ``--out``.
 
 The app and what the commands share live in :mod:`mbs.cli_app`; each command module registers its
-commands on it when imported, in the order ``gearbox --help`` lists them.
+commands on it when imported, in the order ``gearbox --help`` lists them.  The commands import the
+library (model, solvers, reduced case, dask) inside their bodies on purpose: ``gearbox --help`` and a
+one-line input error answer without loading it.
 """
 from __future__ import annotations
 
