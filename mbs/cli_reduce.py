@@ -13,7 +13,7 @@ import typer
 from reduced_case.seats import DEFAULT_C_RADIAL_NS_M, DEFAULT_K_RADIAL_N_M, DEFAULT_N_ISOLATORS, N_MAX, N_MIN
 
 from .budget import check_reduction_memory
-from .cli import OUT, app
+from .cli_app import OUT, app
 from .cli_io import check_out, guard
 from .cli_parse import Spec, parse_count, parse_quantity, parse_values
 from .units import ConfigError

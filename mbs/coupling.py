@@ -28,20 +28,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-J2 = np.array([[0.0, -1.0], [1.0, 0.0]])
+from .frames import J2, rot, rotate_histories
+
 N_PHI = 8          # carrier-angle samples: exact for the harmonics 0..2 of an exact crossing law
 LAWS = ("exact", "paper")
-
-
-def rot(a: float) -> np.ndarray:
-    """2×2 rotation by ``a`` [rad] from H towards V."""
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s], [s, c]])
-
-
-def rotate_histories(F: np.ndarray, c: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """R(φ(t))·F for (2, T) histories with c = cos φ, s = sin φ."""
-    return np.vstack([c * F[0] - s * F[1], s * F[0] + c * F[1]])
 
 
 @dataclass
@@ -166,9 +156,3 @@ def rigid_transport_rows(master_xyz: np.ndarray, point_xyz: np.ndarray) -> np.nd
     rows[0, 2], rows[0, 3], rows[0, 4] = 1.0, d[1], -d[0]          # H = global Z
     rows[1, 1], rows[1, 5], rows[1, 3] = 1.0, d[0], -d[2]          # V = global Y
     return rows
-
-
-def rigid_displacement(t: np.ndarray, theta: np.ndarray, points_xyz: np.ndarray) -> np.ndarray:
-    """Global X, Y, Z displacement of a rigid motion (translation t, small rotation θ about the origin)
-    at points (k, 3)."""
-    return np.asarray(t, float)[None, :] + np.cross(np.asarray(theta, float)[None, :], np.atleast_2d(points_xyz))

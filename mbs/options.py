@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import typing
+import warnings
 from typing import Any
 
 from .units import SI_UNITS, ConfigError, PlausibilityWarning, to_si
@@ -60,7 +61,6 @@ def _check_number(x: float, meta: dict, path: str) -> float:
         raise ConfigError(f"{path}: {x:g}{u} is out of range, allowed {rng}")
     plaus = meta.get("plausible")
     if plaus and not plaus[0] <= x <= plaus[1]:
-        import warnings
         warnings.warn(f"{path} = {x:g}{u} is outside the plausible range [{plaus[0]:g}, {plaus[1]:g}]{u} "
                       f"({plaus[2]}); accepted", PlausibilityWarning, stacklevel=2)
     return x
@@ -123,11 +123,6 @@ def build(cls, table: dict, path: str = ""):
     return obj
 
 
-def check_defaults(cls, path: str = ""):
-    """Validate the defaults of ``cls`` as if they had been read from a file (used by tests)."""
-    return build(cls, {}, path)
-
-
 def to_table(obj) -> dict:
     """Dataclass -> plain nested dict of SI values (for provenance and resolved-config output)."""
     out = {}
@@ -144,16 +139,3 @@ def to_table(obj) -> dict:
         else:
             out[f.name] = v
     return out
-
-
-def describe(cls, prefix: str = "") -> list[tuple[str, str, str]]:
-    """(dotted name, kind, doc) of every option, for documentation."""
-    rows = []
-    hints = typing.get_type_hints(cls)
-    for f in dataclasses.fields(cls):
-        name = f"{prefix}{f.name}"
-        if dataclasses.is_dataclass(hints[f.name]):
-            rows += describe(hints[f.name], name + ".")
-        else:
-            rows.append((name, f.metadata.get("kind") or "", f.metadata.get("doc", "")))
-    return rows

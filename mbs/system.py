@@ -19,7 +19,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .coupling import J2, Coupling, rigid_transport_rows, rot  # noqa: F401  (rot, J2: shared helpers)
+from .coupling import Coupling, rigid_transport_rows
+from .frames import J2, rot
 from .lines import Lines
 from .model import GearTrain
 
@@ -98,11 +99,6 @@ class LinearSystem:
     def D(self) -> np.ndarray:
         """Velocity matrix C_b + C_m + Ω G (time average)."""
         return self.Cb + self.Cm + self.Omega * self.G
-
-    @property
-    def is_lti(self) -> bool:
-        """No periodic bearing/support law (meshes aside): the paper's method is an LTI solve."""
-        return not self.frame_harmonics
 
     def index(self, name: str) -> int:
         try:
