@@ -5,16 +5,25 @@ from pathlib import Path
 
 from .units import ConfigError
 
-__all__ = ["read_text_file"]
+__all__ = ["existing_file", "read_text_file"]
 
 
-def read_text_file(path, field: str, what: str = "a TOML file") -> str:
-    """The text of a user file; missing, a directory, unreadable or not UTF-8 is a one-line ConfigError."""
+def existing_file(path, field: str, what: str, empty_ok: bool = False) -> Path:
+    """``path`` as a Path if it is a file (and not empty unless ``empty_ok``), else a one-line ConfigError
+    naming ``field`` and saying what to give (``what``, e.g. "a TOML file")."""
     p = Path(path)
     if p.is_dir():
         raise ConfigError(f"{field}: {str(p)!r} is a directory; give {what}")
     if not p.is_file():
         raise ConfigError(f"{field}: file {str(p)!r} does not exist")
+    if not empty_ok and p.stat().st_size == 0:
+        raise ConfigError(f"{field}: {p.name} is empty; give {what}")
+    return p
+
+
+def read_text_file(path, field: str, what: str = "a TOML file") -> str:
+    """The text of a user file; missing, a directory, unreadable or not UTF-8 is a one-line ConfigError."""
+    p = existing_file(path, field, what, empty_ok=True)
     try:
         return p.read_bytes().decode("utf-8")
     except UnicodeDecodeError as e:

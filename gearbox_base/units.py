@@ -12,7 +12,7 @@ from functools import lru_cache
 
 import pint
 
-__all__ = ["ConfigError", "PlausibilityWarning", "SI_UNITS", "to_si"]
+__all__ = ["ConfigError", "PlausibilityWarning", "SI_UNITS", "finite_positive", "to_si"]
 
 
 class ConfigError(ValueError):
@@ -127,3 +127,15 @@ def _is_number(s: str) -> bool:
         return True
     except ValueError:
         return False
+
+
+def finite_positive(value, name: str, allowed: str) -> float:
+    """``value`` as a finite float > 0, else a one-line :class:`ConfigError` naming ``name`` and what is
+    ``allowed`` (e.g. "a finite number > 0 Pa*s")."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{name}: expected {allowed}, got {value!r}") from None
+    if not math.isfinite(x) or x <= 0.0:
+        raise ConfigError(f"{name}: must be {allowed}, got {value!r}")
+    return x

@@ -188,13 +188,14 @@ def campbell(config: Optional[Path] = CONFIG, out: Path = OUT,
              modes_count: int = typer.Option(40, "--modes", help="lowest modes to track"),
              theory: Optional[str] = typer.Option(None, help="journal-bearing theory for the sweep (default: config)")):
     """Campbell diagram: natural frequencies vs input speed (bearings recomputed) with mesh and rotation orders."""
+    from .bearings import THEORIES
     from .campbell import run_campbell
     from .cli_parse import SPEEDS, Spec, parse_choice, parse_count, parse_values
     with _guard():
         check_out(out)
         speeds_rpm = parse_values(speeds, SPEEDS) / SPEEDS.factor
         parse_count(modes_count, Spec("--modes", None, "", 1.0, 1, 2000, integer=True))
-        parse_choice(theory, "--theory", ("short", "finite"))
+        parse_choice(theory, "--theory", tuple(THEORIES))
         cfg = load(config)
         res = run_campbell(cfg, speeds_rpm, n_modes=modes_count, theory=theory, progress=True)
         with _staged_output(out) as tmp:

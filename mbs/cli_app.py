@@ -26,6 +26,7 @@ def _threads(threads: int = typer.Option(1, "--threads", envvar="GEARBOX_THREADS
     if threads < 1:
         fail(f"--threads: must be >= 1, got {threads}")
     print_warnings()
+    import scipy.linalg  # noqa: F401  (threadpoolctl limits loaded libraries only: scipy's LAPACK must be loaded now)
     threadpool_limits(threads)
 
 

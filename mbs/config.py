@@ -23,6 +23,8 @@ from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
 
+from gearbox_base.files import read_text_file
+
 from .config_sections import (SECTIONS, Bearings, Case, Coupling, Errors, Floating, LumpedStage, Masses, Material,
                               MeshSettings, Operating, Solver, Stage, encased_default)
 from .options import build, option, to_table
@@ -189,22 +191,6 @@ def load(path: str | Path | None = None) -> GearboxConfig:
     if "lumped_stage" in user:
         return from_dict(user)
     return from_dict(_merge(base, user))
-
-
-def read_text_file(path, field: str, what: str = "a TOML file") -> str:
-    """The text of a user file; missing, a directory, unreadable or not UTF-8 is a one-line ConfigError."""
-    p = Path(path)
-    if p.is_dir():
-        raise ConfigError(f"{field}: {str(p)!r} is a directory; give {what}")
-    if not p.is_file():
-        raise ConfigError(f"{field}: file {str(p)!r} does not exist")
-    try:
-        return p.read_bytes().decode("utf-8")
-    except UnicodeDecodeError as e:
-        raise ConfigError(f"{field}: {p.name} is not UTF-8 text (byte 0x{e.object[e.start]:02x} at position "
-                          f"{e.start}); save it as UTF-8") from None
-    except OSError as e:
-        raise ConfigError(f"{field}: cannot read {str(p)!r} ({e.strerror or type(e).__name__})") from None
 
 
 def read_toml(path, field: str) -> dict:

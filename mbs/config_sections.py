@@ -9,6 +9,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from reduced_case.seats import DEFAULT_C_RADIAL_NS_M, DEFAULT_K_RADIAL_N_M, DEFAULT_N_ISOLATORS, N_MAX, N_MIN
+
 from .bearings import THEORIES as BEARING_THEORIES
 from .options import option
 from .units import ConfigError
@@ -163,10 +165,10 @@ CASE_FILE_FIXES = ("n_isolators", "isolator_stiffness", "isolator_damping", "inn
 class Case:
     model: str = option("reduced", None, doc="gearbox case: 'reduced' (Craig-Bampton twin-layer case) or 'rigid' (bores fixed)",
                         choices=("reduced", "rigid"))
-    n_isolators: int = option(18, None, 3, 18, "number of cylindrical vibration isolators (paper: 3–18)", integer=True)
-    isolator_stiffness: float = option(7.3e6, "stiffness", 0.0, 1e12, "radial isolator stiffness [N/m] (paper 7.3e6)", lo_open=True,
+    n_isolators: int = option(DEFAULT_N_ISOLATORS, None, N_MIN, N_MAX, "number of cylindrical vibration isolators (paper: 3–18)", integer=True)
+    isolator_stiffness: float = option(DEFAULT_K_RADIAL_N_M, "stiffness", 0.0, 1e12, "radial isolator stiffness [N/m] (paper 7.3e6)", lo_open=True,
                                        plausible=(1e5, 1e10, "rubber and wire-rope isolators; the paper sweeps 1e7-8e8"))
-    isolator_damping: float = option(6.6e5, "damping", 0.0, 1e10, "radial isolator damping [N·s/m] (paper 6.6e5)",
+    isolator_damping: float = option(DEFAULT_C_RADIAL_NS_M, "damping", 0.0, 1e10, "radial isolator damping [N·s/m] (paper 6.6e5)",
                                      plausible=(1e2, 1e7, "elastomer isolators"))
     file: str = option("", None, doc="path of a reduced-case .npz to use instead of the default twin-layer case")
     inner_shell_mass_scale: float = option(1.0, None, 0.1, 10.0, "uniform density factor of the inner shell of the "

@@ -1,33 +1,3 @@
-"""Plane rotations between the frames of the train (angles from H towards V) — written once.
-
-The stage frame's (H, V) plane is the global (Z, Y) plane; a carrier-frame body turns with the
-carrier angle φ, a planet's radial/tangential axes with its position angle ψ.
-"""
-from __future__ import annotations
-
-import math
-
-import numpy as np
-
-J2 = np.array([[0.0, -1.0], [1.0, 0.0]])    # rotation by +90°: d R(a)/da = R(a)·J2
-
-
-def rot(a: float) -> np.ndarray:
-    """2×2 rotation by ``a`` [rad] from H towards V."""
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s], [s, c]])
-
-
-def e_r(a: float) -> np.ndarray:
-    """Radial unit vector at angle ``a`` [rad] (the first column of :func:`rot`)."""
-    return rot(a)[:, 0]
-
-
-def e_t(a: float) -> np.ndarray:
-    """Tangential unit vector at angle ``a`` [rad] (the second column of :func:`rot`)."""
-    return rot(a)[:, 1]
-
-
-def rotate_histories(F: np.ndarray, c: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """R(φ(t))·F for (2, T) histories with c = cos φ, s = sin φ."""
-    return np.vstack([c * F[0] - s * F[1], s * F[0] + c * F[1]])
+"""Re-export of :mod:`gearbox_base.frames` (the one rotation helper of both packages)."""
+from gearbox_base.frames import *  # noqa: F401,F403
+from gearbox_base.frames import __all__  # noqa: F401

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 
-from mbs.units import ConfigError
+from mbs.units import ConfigError, finite_positive
 
 __all__ = ["oil_viscosity", "iso_vg_nu100_cSt"]
 
@@ -45,16 +45,6 @@ _WALTHER_OFFSET = 0.7  # cSt, ASTM D341 (valid for nu >= 2 cSt)
 _T0 = 273.15
 
 
-def _finite_positive(value, name: str, allowed: str) -> float:
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ConfigError(f"{name}: expected a number {allowed}, got {value!r}") from None
-    if not math.isfinite(x) or x <= 0.0:
-        raise ConfigError(f"{name}: must be {allowed}, got {value!r}")
-    return x
-
-
 def iso_vg_nu100_cSt(iso_vg: float) -> float:
     """Kinematic viscosity at 100 °C of an ISO VG grade, assuming VI ≈ 100.
 
@@ -70,7 +60,7 @@ def iso_vg_nu100_cSt(iso_vg: float) -> float:
         Kinematic viscosity at 100 °C, cSt.  Table values for the standard
         grades (see ``_ISO_VG_NU100_VI100``), log-log interpolation between them.
     """
-    vg = _finite_positive(iso_vg, "iso_vg", "a viscosity grade in [10, 1500] cSt")
+    vg = finite_positive(iso_vg, "iso_vg", "a viscosity grade in [10, 1500] cSt")
     lo, hi = _ISO_VG_NU100_VI100[0][0], _ISO_VG_NU100_VI100[-1][0]
     if not lo <= vg <= hi:
         raise ConfigError(f"iso_vg: must be in [{lo:g}, {hi:g}] cSt for the VI~100 rule, got {iso_vg!r}")
@@ -117,7 +107,7 @@ def oil_viscosity(
     fitted through (40 °C, nu40) and (100 °C, nu100); ``mu = rho * nu * 1e-6``.
     At 40 °C it returns exactly ``iso_vg * 1e-6 * density``.
     """
-    nu40 = _finite_positive(iso_vg, "iso_vg", "a kinematic viscosity at 40 C > 2 cSt")
+    nu40 = finite_positive(iso_vg, "iso_vg", "a kinematic viscosity at 40 C > 2 cSt")
     if nu40 <= 2.0:
         raise ConfigError(f"iso_vg: must be > 2 cSt (ASTM D341 range), got {iso_vg!r}")
     try:
@@ -126,13 +116,13 @@ def oil_viscosity(
         raise ConfigError(f"temperature_C: expected a number in [-20, 200] C, got {temperature_C!r}") from None
     if not math.isfinite(temp) or not -20.0 <= temp <= 200.0:
         raise ConfigError(f"temperature_C: must be in [-20, 200] C, got {temperature_C!r}")
-    rho = _finite_positive(density_kg_m3, "density_kg_m3", "a density in (0, 2000] kg/m^3")
+    rho = finite_positive(density_kg_m3, "density_kg_m3", "a density in (0, 2000] kg/m^3")
     if rho > 2000.0:
         raise ConfigError(f"density_kg_m3: must be in (0, 2000] kg/m^3, got {density_kg_m3!r}")
     if viscosity_index_100C_cSt is None:
         nu100 = iso_vg_nu100_cSt(nu40)
     else:
-        nu100 = _finite_positive(
+        nu100 = finite_positive(
             viscosity_index_100C_cSt, "viscosity_index_100C_cSt", "a 100 C kinematic viscosity in (2, iso_vg) cSt"
         )
         if not 2.0 < nu100 < nu40:

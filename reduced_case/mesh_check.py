@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gearbox_base.files import existing_file
 from gearbox_base.units import ConfigError
 
 from . import fe
@@ -23,13 +24,7 @@ _ELEMENT = re.compile(r"^\s*\*\s*element\s*,(?P<params>.*)$", re.IGNORECASE)
 
 
 def check_mesh_path(path: Path, allowed: tuple[str, ...]) -> Path:
-    if path.is_dir():
-        raise ConfigError(f"mesh: {str(path)!r} is a directory; give a mesh file ({', '.join(allowed)})")
-    if not path.exists():
-        raise ConfigError(f"mesh: file {str(path)!r} does not exist")
-    if path.stat().st_size == 0:
-        raise ConfigError(f"mesh: {path.name} is empty")
-    return path
+    return existing_file(path, "mesh", f"a mesh file ({', '.join(allowed)})")
 
 
 def scan_inp(path: Path) -> None:

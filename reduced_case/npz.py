@@ -11,19 +11,14 @@ from pathlib import Path
 
 import numpy as np
 
+from gearbox_base.files import existing_file
 from gearbox_base.units import ConfigError
 
 
 def read_npz(path, field: str, required: tuple[str, ...], what: str) -> dict[str, np.ndarray]:
     """All arrays of ``path`` (``required`` ones checked present), loaded; ``what`` says what the
     file should be (e.g. "a reduced-case file written by gearbox reduce")."""
-    p = Path(path)
-    if p.is_dir():
-        raise ConfigError(f"{field}: {str(p)!r} is a directory; give {what}")
-    if not p.is_file():
-        raise ConfigError(f"{field}: file {str(p)!r} does not exist")
-    if p.stat().st_size == 0:
-        raise ConfigError(f"{field}: {p.name} is empty; give {what}")
+    p = existing_file(path, field, what)
     with open(p, "rb") as f:
         magic = f.read(6)
     if magic.startswith(b"\x93NUMPY"):

@@ -6,10 +6,11 @@ from typing import Sequence
 
 import numpy as np
 
+from gearbox_base.frames import rot
 from mbs.units import ConfigError
 
 from .finite import finite_bearing
-from .geometry import BearingCoefficients, DimensionlessCoefficients, JournalBearingGeometry, positive, rot2
+from .geometry import BearingCoefficients, DimensionlessCoefficients, JournalBearingGeometry, positive
 from .short import short_bearing
 
 #: name -> theory ``f(sommerfeld, l_over_d, *, cavitation, grid, axial_grooves) -> DimensionlessCoefficients``
@@ -156,7 +157,7 @@ def bearing_coefficients(
     r = 0.5 * d
     sommerfeld = mu * (omega / (2.0 * math.pi)) * l * d / w * (r / c) ** 2
     sol = dimensionless_coefficients(sommerfeld, l / d, theory, cavitation=cavitation, grid=grid)
-    q = rot2(alpha)  # load frame -> mirrored caller frame
+    q = rot(alpha)  # load frame -> mirrored caller frame
     K = mirror @ (q @ sol.k @ q.T) @ mirror * (w / c)
     C = mirror @ (q @ sol.b @ q.T) @ mirror * (w / (c * omega))
     return BearingCoefficients(

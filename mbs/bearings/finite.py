@@ -26,10 +26,11 @@ from typing import Sequence
 import numpy as np
 from scipy.optimize import brentq, root
 
+from gearbox_base.frames import rot
 from mbs.units import ConfigError
 
 from .film import ReynoldsFilm
-from .geometry import MAX_ECCENTRICITY, MIN_ECCENTRICITY, DimensionlessCoefficients, rot2
+from .geometry import MAX_ECCENTRICITY, MIN_ECCENTRICITY, DimensionlessCoefficients
 from .short import short_eccentricity
 
 CAVITATION_MODELS = ("reynolds", "gumbel")
@@ -114,7 +115,7 @@ def _plain_equilibrium(film_force, sommerfeld: float, l_over_d: float, w_bar: fl
     f, free = film_force(X, Y)
     # load direction = -f; line of centres = computation x-axis
     attitude = -math.atan2(-f[1], -f[0])
-    return X, Y, attitude, rot2(attitude), free
+    return X, Y, attitude, rot(attitude), free
 
 
 def _grooved_equilibrium(film_force, sommerfeld: float, l_over_d: float, cavitation: str, grid, w_bar: float):

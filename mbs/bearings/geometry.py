@@ -1,13 +1,12 @@
 """Geometry, result types and argument checks shared by every bearing theory (:mod:`mbs.bearings`)."""
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 
-from mbs.units import ConfigError
+from mbs.units import ConfigError, finite_positive
 
 #: eccentricity ratio above which the load is rejected as beyond film capacity
 MAX_ECCENTRICITY = 0.99
@@ -17,19 +16,7 @@ MIN_ECCENTRICITY = 1e-6
 
 def positive(value, name: str, unit: str) -> float:
     """``value`` as a finite float > 0, else a one-line :class:`ConfigError` naming ``name`` [``unit``]."""
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ConfigError(f"{name}: expected a finite number > 0 {unit}, got {value!r}") from None
-    if not math.isfinite(x) or x <= 0.0:
-        raise ConfigError(f"{name}: must be a finite number > 0 {unit}, got {value!r}")
-    return x
-
-
-def rot2(angle: float) -> np.ndarray:
-    """2x2 rotation by ``angle`` rad (axis 1 towards axis 2)."""
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([[c, -s], [s, c]])
+    return finite_positive(value, name, f"a finite number > 0 {unit}")
 
 
 @dataclass(frozen=True)

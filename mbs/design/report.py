@@ -12,6 +12,7 @@ import json
 import math
 from pathlib import Path
 
+from ..sweep.store import jsonable
 from .pareto import chosen, design_entry
 
 
@@ -112,19 +113,9 @@ def write(result, out: Path, progress: bool = False) -> dict:
                            "designs": len(result.designs), "references": len(result.references)},
            "history": [{k: v for k, v in h.items() if k != "scores"} for h in result.history],
            "timings_s": result.timings, "static_loads_N": result.loads}
-    (out / "pareto.json").write_text(json.dumps(_finite(doc), indent=1))
+    (out / "pareto.json").write_text(json.dumps(jsonable(doc), indent=1))
     pareto_plot(result, picks, out / "pareto.png")
     history_plot(result, out / "history.png")
     from .summary import markdown
     (out / "report.md").write_text(markdown(result, doc))
     return doc
-
-
-def _finite(x):
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    if isinstance(x, dict):
-        return {k: _finite(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_finite(v) for v in x]
-    return x

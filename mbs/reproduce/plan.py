@@ -16,6 +16,8 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..config_sections import Case
+
 COUNTS = tuple(range(3, 19))
 COUNTS_SENSITIVITY = (3, 6, 9, 12, 15, 18)
 STIFFNESS_N_PER_UM = (10, 15, 20, 30, 50, 75, 100, 150, 200, 300, 400, 600, 800)
@@ -73,11 +75,12 @@ class Study:
 
     def spec_text(self) -> str:
         """The sweep TOML of this study."""
-        cfg = {"case.model": "reduced", "case.isolator_damping": 6.6e5}
+        paper = Case()                  # the paper's isolators are the config's defaults
+        cfg = {"case.model": "reduced", "case.isolator_damping": paper.isolator_damping}
         if self.kind == "count":
-            cfg["case.isolator_stiffness"] = 7.3e6
+            cfg["case.isolator_stiffness"] = paper.isolator_stiffness
         else:
-            cfg["case.n_isolators"] = 18
+            cfg["case.n_isolators"] = paper.n_isolators
         if self.quick:
             cfg.update({"solver.n_mesh_periods": 50, "solver.samples_per_period": 16, "bearings.theory": "short"})
         cfg.update(VARIANTS[self.variant])

@@ -78,9 +78,18 @@ def _claimed_jobs(store: ResultStore, todo: list[Case], save: bool, rep: "SweepR
                   retry_failed: bool = False):
     """The jobs of ``todo`` this process may compute, each claimed when it is taken; cases that another
     live process has claimed are left to it (and retried once at the end, in case it died)."""
-    skipped = []
     since = time.time()
-    for c in todo:
+    taken_first, taken_again = {}, {}
+    yield from _claim_each(store, todo, save, rep, claimed, retry_failed, since, taken_first)
+    yield from _claim_each(store, [c for c, _ in taken_first.values()], save, rep, claimed, retry_failed, since,
+                           taken_again)
+    rep.left_to_others.update({key: why for key, (_, why) in taken_again.items()})
+
+
+def _claim_each(store, cases, save, rep, claimed, retry_failed, since, taken: dict):
+    """Claim and yield the job of each case; a done case counts as reused, one that another live process
+    has claimed goes to ``taken`` (key -> (case, its claim))."""
+    for c in cases:
         why = store.claim(c.key, retry_failed, since)
         if why is None:
             claimed.add(c.key)
@@ -88,16 +97,7 @@ def _claimed_jobs(store: ResultStore, todo: list[Case], save: bool, rep: "SweepR
         elif why == "done":
             rep.reused += 1
         else:
-            skipped.append(c)
-    for c in skipped:
-        why = store.claim(c.key, retry_failed, since)
-        if why is None:
-            claimed.add(c.key)
-            yield c.job(save)
-        elif why == "done":
-            rep.reused += 1
-        else:
-            rep.left_to_others[c.key] = why
+            taken[c.key] = (c, why)
 
 
 def run_sweep(spec: SweepSpec, out, executor: Executor | None = None, progress: bool = False,

@@ -148,7 +148,7 @@ def get_path(table: dict, path: str):
 
 # ---------------------------------------------------------------------------------------- parsing
 def load_spec(path: str | Path) -> SweepSpec:
-    from ..config import read_text_file
+    from gearbox_base.files import read_text_file
     p = Path(path)
     return loads_spec(read_text_file(p, "sweep", "a sweep TOML"), base_dir=p.parent, source_path=str(p))
 

@@ -32,16 +32,16 @@ from ..spectra import GROUPS
 from ..units import SI_UNITS
 
 
-def _jsonable(x):
+def jsonable(x):
     """NaN/inf -> None so that summary.json is strict JSON."""
     if isinstance(x, float) and not math.isfinite(x):
         return None
     if isinstance(x, dict):
-        return {k: _jsonable(v) for k, v in x.items()}
+        return {k: jsonable(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
+        return [jsonable(v) for v in x]
     if isinstance(x, np.generic):
-        return _jsonable(x.item())
+        return jsonable(x.item())
     return x
 
 
@@ -232,7 +232,7 @@ class ResultStore:
         ds = self.combined(manifest)
         with atomic_output(self.root / "sweep.nc", ".nc.tmp") as tmp:
             ds.to_netcdf(tmp, engine="h5netcdf")
-        atomic_write_text(self.root / "summary.json", json.dumps(_jsonable(summary_curves(ds, self.status(manifest))), indent=1))
+        atomic_write_text(self.root / "summary.json", json.dumps(jsonable(summary_curves(ds, self.status(manifest))), indent=1))
         return ds
 
 

@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from ...coupling import rot
+from ...frames import rot
 from ...system import LinearSystem
 from .layout import CoordLayout, Element, elements, layout
 from .model import InertialModel

@@ -1,0 +1,112 @@
+"""The house rules of the tree, checked statically: no module of a lower layer (``gearbox_base`` <
+``reduced_case`` < ``mbs``) imports a higher one, no module import cycle, and the size of files and
+functions (tests/test_import_layers.py imports the lower layers in a fresh interpreter).
+
+``python tests/test_house.py`` prints the largest files and functions of ``mbs/`` and ``reduced_case/``.
+"""
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ("gearbox_base", "reduced_case", "mbs")
+MAX_FILE_LINES = 400
+MAX_FUNCTION_LINES = 80
+
+
+def sources(packages=PACKAGES):
+    return sorted(p for pkg in packages for p in (ROOT / pkg).rglob("*.py"))
+
+
+def module_name(path: Path) -> str:
+    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def imports_of(path: Path) -> set[str]:
+    """Modules of this tree that ``path`` imports (at any depth, relative imports resolved)."""
+    mod = module_name(path)
+    pkg = mod if path.name == "__init__.py" else mod.rpartition(".")[0]
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            found |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                up = pkg.split(".")[: len(pkg.split(".")) - node.level + 1]
+                base = ".".join(up + ([base] if base else []))
+            found.add(base)
+            found |= {f"{base}.{a.name}" for a in node.names}
+    known = {module_name(p) for p in sources()}
+    return {m for m in found if m in known and m != mod}
+
+
+def sizes():
+    files, functions = [], []
+    for p in sources(("mbs", "reduced_case")):
+        text = p.read_text()
+        rel = str(p.relative_to(ROOT))
+        files.append((len(text.splitlines()), rel))
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                functions.append((node.end_lineno - node.lineno + 1, f"{rel}:{node.name}"))
+    return sorted(files, reverse=True), sorted(functions, reverse=True)
+
+
+def test_no_package_imports_a_higher_layer():
+    for p in sources(("gearbox_base", "reduced_case")):
+        up = {m for m in imports_of(p) if m.split(".")[0] == "mbs"}
+        if p.parts[-2] == "gearbox_base" or "gearbox_base" in p.parts:
+            up |= {m for m in imports_of(p) if m.split(".")[0] == "reduced_case"}
+        assert not up, f"{p.relative_to(ROOT)} imports {sorted(up)}"
+
+
+def _cycle(graph: dict[str, set[str]]) -> list[str] | None:
+    state, stack = {}, []
+
+    def visit(n):
+        state[n] = 1
+        stack.append(n)
+        for m in sorted(graph.get(n, ())):
+            if state.get(m) == 1:
+                return stack[stack.index(m):] + [m]
+            if m not in state and (c := visit(m)):
+                return c
+        stack.pop()
+        state[n] = 2
+        return None
+
+    for n in sorted(graph):
+        if n not in state and (c := visit(n)):
+            return c
+    return None
+
+
+def test_no_module_import_cycle():
+    """No module imports, directly or through others, a module that imports it (package __init__
+    re-exports excluded: a package importing its own submodules is how it offers them)."""
+    graph = {}
+    for p in sources():
+        mod = module_name(p)
+        if p.name == "__init__.py":
+            continue
+        graph[mod] = {m for m in imports_of(p) if not (ROOT / m.replace(".", "/") / "__init__.py").exists()}
+    assert _cycle(graph) is None, " -> ".join(_cycle(graph))
+
+
+@pytest.mark.parametrize("what", ["files", "functions"])
+def test_small_files_and_functions(what):
+    files, functions = sizes()
+    rows, limit = (files, MAX_FILE_LINES) if what == "files" else (functions, MAX_FUNCTION_LINES)
+    over = [(n, name) for n, name in rows if n > limit]
+    assert not over, f"{what} over {limit} lines: {over}"
+
+
+if __name__ == "__main__":
+    f, fn = sizes()
+    print("largest files:", *(f"  {n:4d} {name}" for n, name in f[:10]), sep="\n")
+    print("largest functions:", *(f"  {n:4d} {name}" for n, name in fn[:10]), sep="\n")
