@@ -1,11 +1,12 @@
 """User text files read with one-line errors."""
 from __future__ import annotations
 
+import tomllib
 from pathlib import Path
 
 from .units import ConfigError
 
-__all__ = ["existing_file", "read_text_file"]
+__all__ = ["existing_file", "parse_toml", "read_text_file"]
 
 
 def existing_file(path, field: str, what: str, empty_ok: bool = False) -> Path:
@@ -31,3 +32,11 @@ def read_text_file(path, field: str, what: str = "a TOML file") -> str:
                           f"{e.start}); save it as UTF-8") from None
     except OSError as e:
         raise ConfigError(f"{field}: cannot read {str(p)!r} ({e.strerror or type(e).__name__})") from None
+
+
+def parse_toml(text: str, field: str) -> dict:
+    """``text`` parsed as TOML; bad TOML is a one-line ConfigError ``<field>: not valid TOML (...)``."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"{field}: not valid TOML ({e})") from None

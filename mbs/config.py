@@ -23,7 +23,7 @@ from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
 
-from gearbox_base.files import read_text_file
+from gearbox_base.files import parse_toml, read_text_file
 
 from .config_sections import (SECTIONS, Bearings, Case, Coupling, Errors, Floating, LumpedStage, Masses, Material,
                               MeshSettings, Operating, Solver, Stage, encased_default)
@@ -196,20 +196,13 @@ def load(path: str | Path | None = None) -> GearboxConfig:
 def read_toml(path, field: str) -> dict:
     """A TOML file as a dict; a missing file or bad TOML is a one-line ConfigError naming ``field``."""
     p = Path(path)
-    text = read_text_file(p, field)
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"{field}: {p.name} is not valid TOML ({e})") from None
+    return parse_toml(read_text_file(p, field), f"{field}: {p.name}")
 
 
 def loads(text: str) -> GearboxConfig:
     """Like :func:`load` from a TOML string."""
     base = tomllib.loads(default_toml_text())
-    try:
-        user = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"config: not valid TOML ({e})") from None
+    user = parse_toml(text, "config")
     if "lumped_stage" in user:
         return from_dict(user)
     return from_dict(_merge(base, user))

@@ -8,13 +8,12 @@ line (:mod:`mbs.cli_reduce`) checks the options and calls :func:`reduce_case`.
 from __future__ import annotations
 
 import tempfile
-import tomllib
 from pathlib import Path
 
 import numpy as np
 
 from gearbox_base.atomic import atomic_output
-from gearbox_base.files import read_text_file
+from gearbox_base.files import parse_toml, read_text_file
 from gearbox_base.progress import PlainTasks, on_terminal
 from gearbox_base.units import ConfigError, to_si
 
@@ -46,11 +45,7 @@ def progress_ui():
 
 
 def _read_toml(path: Path) -> dict:
-    text = read_text_file(path, "source")
-    try:
-        return tomllib.loads(text)
-    except Exception as e:
-        raise ConfigError(f"{path.name}: not valid TOML ({e})") from None
+    return parse_toml(read_text_file(path, "source"), path.name)
 
 
 def _length(value, field: str) -> float:

@@ -51,9 +51,10 @@ Names with ``*`` match several bearings.  Every value is validated here, before 
 from __future__ import annotations
 
 import fnmatch
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from gearbox_base.files import parse_toml, read_text_file
 
 from ..units import ConfigError, to_si
 
@@ -128,17 +129,11 @@ class DesignStudy:
 
 def load_study(path) -> DesignStudy:
     p = Path(path)
-    if not p.is_file():
-        raise ConfigError(f"optimize: file {str(p)!r} does not exist")
-    return loads_study(p.read_text(), base_dir=p.parent)
+    return loads_study(read_text_file(p, "optimize", "a study TOML"), base_dir=p.parent)
 
 
 def loads_study(text: str, base_dir=".") -> DesignStudy:
-    try:
-        table = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"optimize: not valid TOML ({e})") from None
-    return study_from_dict(table, Path(base_dir), text)
+    return study_from_dict(parse_toml(text, "optimize"), Path(base_dir), text)
 
 
 def _int(value, where: str, lo: int = 1) -> int:

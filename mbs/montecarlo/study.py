@@ -45,11 +45,12 @@ samples whatever the executor and the number of samples.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from gearbox_base.files import parse_toml, read_text_file
 
 from ..units import ConfigError, to_si
 
@@ -129,17 +130,11 @@ class MonteCarloStudy:
 # ---------------------------------------------------------------------------------------- parsing
 def load_study(path) -> MonteCarloStudy:
     p = Path(path)
-    if not p.is_file():
-        raise ConfigError(f"montecarlo: file {str(p)!r} does not exist")
-    return loads_study(p.read_text(), base_dir=p.parent)
+    return loads_study(read_text_file(p, "montecarlo", "a study TOML"), base_dir=p.parent)
 
 
 def loads_study(text: str, base_dir=".") -> MonteCarloStudy:
-    try:
-        table = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"montecarlo: not valid TOML ({e})") from None
-    return study_from_dict(table, base_dir, text)
+    return study_from_dict(parse_toml(text, "montecarlo"), base_dir, text)
 
 
 def _length(value, where: str) -> tuple[float, bool]:

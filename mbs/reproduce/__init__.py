@@ -27,7 +27,6 @@ PHYSICS_DAMPING = (0.0, 6.6e3, 6.6e4, 6.6e5)
 def run_reproduction(out, solvers=("fourier", "exact"), quick: bool = False, sensitivity_studies: bool = True,
                      executor=None, progress: bool = False, log=print) -> dict:
     """Run (or resume) every study, judge every claim, write the report; returns the report dict."""
-    from ..config import load
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()

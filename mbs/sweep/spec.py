@@ -45,6 +45,8 @@ from pathlib import Path
 
 import numpy as np
 
+from gearbox_base.files import parse_toml, read_text_file
+
 from ..api import SOLVERS
 from ..units import ConfigError, to_si
 
@@ -148,17 +150,12 @@ def get_path(table: dict, path: str):
 
 # ---------------------------------------------------------------------------------------- parsing
 def load_spec(path: str | Path) -> SweepSpec:
-    from gearbox_base.files import read_text_file
     p = Path(path)
     return loads_spec(read_text_file(p, "sweep", "a sweep TOML"), base_dir=p.parent, source_path=str(p))
 
 
 def loads_spec(text: str, base_dir: str | Path = ".", source_path: str = "") -> SweepSpec:
-    try:
-        table = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"sweep: not valid TOML ({e})") from None
-    return spec_from_dict(table, base_dir=base_dir, source_text=text, source_path=source_path)
+    return spec_from_dict(parse_toml(text, "sweep"), base_dir=base_dir, source_text=text, source_path=source_path)
 
 
 def _base_table(base_file, inline: dict, base_dir: Path) -> dict:
