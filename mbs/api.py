@@ -132,7 +132,8 @@ def run(cfg: GearboxConfig, solver: str = "fourier", system: LinearSystem | None
         resp = run_fourier(system, **grid, **kw)
     elif solver == "exact":
         from .solvers.exact import run_periodic
-        resp = run_periodic(system, **grid, **kw)
+        tol = cfg.solver.exact_tolerance
+        resp = run_periodic(system, **grid, **{"tol": tol, "prune": tol, **kw})
     else:
         from .solvers.transient import options_from_config, run_transient, transient_results
         progress = kw.pop("progress", None)

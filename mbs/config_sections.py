@@ -196,6 +196,8 @@ class Solver:
     samples_per_period: int = option(32, None, 8, 1024, "time samples per differential mesh period", integer=True)
     static_iterations: int = option(6, None, 1, 50, "bearing-load / static-solution iterations per theory", integer=True)
     static_tolerance: float = option(0.02, None, 1e-9, 1.0, "relative change of the planet-bearing loads that ends the iteration [-]")
+    exact_tolerance: float = option(1e-9, None, 1e-14, 1e-3, "exact periodic solver: relative GMRES residual and "
+                                    "line-pruning threshold (x the largest forcing line) [-]")
 
 
 @dataclass(frozen=True)

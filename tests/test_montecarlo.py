@@ -76,10 +76,12 @@ def test_superposed_histories_equal_direct_solves(model):
 
 
 def test_superposition_holds_for_the_exact_periodic_solver():
-    """The harmonic balance (ΔK·ΔX kept) is linear in the errors too; superposition then holds to its
-    iteration tolerance (1e-9 of the largest line), not to round-off.  Rigid case: a solve in ~1 s."""
+    """The harmonic balance (ΔK·ΔX kept) is linear in the errors too; superposition then holds to the
+    solver's iteration tolerance, not to round-off: at 1e-13 (GMRES residual and pruned lines) the
+    superposed histories equal a direct solve to 1e-9.  Rigid case: a solve in ~1 s."""
     text = STUDY.format(precision="double").replace("chunk = 250", 'chunk = 250\nsolver = "exact"')
-    text = text.replace("[config]", '[config]\ncase.model = "rigid"').split("[errors.pin_position]")[0]
+    text = text.replace("[config]", '[config]\ncase.model = "rigid"\nsolver.exact_tolerance = 1e-13')
+    text = text.split("[errors.pin_position]")[0]
     text = text.replace('gears = ["s1", "p2", "r1", "m4", "r2"]', 'gears = ["m4"]')
     st = loads_study(text)
     prep = prepare(st)
@@ -89,7 +91,7 @@ def test_superposition_holds_for_the_exact_periodic_solver():
     h = histories(solve(build_at_loads(cfg, prep["loads"]), cfg, "exact"))
     for key in ("mesh", "bearing"):
         sup = np.tensordot(C[0], np.stack([u[key] for u in units]), axes=1)
-        assert np.abs(sup - h[key]).max() / np.abs(h[key]).max() < 1e-7, key
+        assert np.abs(sup - h[key]).max() / np.abs(h[key]).max() < 1e-9, key
 
 
 def test_vectorised_outputs_equal_the_results_of_direct_solves(model):

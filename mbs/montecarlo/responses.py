@@ -45,7 +45,7 @@ def solve(system, cfg, solver: str):
         from ..solvers.fourier import run_fourier
         return run_fourier(system, **grid)
     from ..solvers.exact import run_periodic
-    return run_periodic(system, **grid)
+    return run_periodic(system, **grid, tol=cfg.solver.exact_tolerance, prune=cfg.solver.exact_tolerance)
 
 
 def histories(resp) -> dict:
