@@ -64,6 +64,7 @@ def test_lumped_stage_fourier_equals_time_integration_after_transients():
     assert err < 1e-4 * dyn, f"max error {err:.3g} vs dynamic amplitude {dyn:.3g}"
 
 
+@pytest.mark.slow
 def test_full_model_fourier_solution_satisfies_the_lti_equations():
     """Full compound train (rigid case, exact bearing law): start the integrator on the Fourier solution at
     t = 0; if that solution is the particular solution, the trajectory stays on it (no homogeneous part is

@@ -75,6 +75,7 @@ def test_superposed_histories_equal_direct_solves(model):
             assert rel < 1e-9, (key, rel)
 
 
+@pytest.mark.slow
 def test_superposition_holds_for_the_exact_periodic_solver():
     """The harmonic balance (ΔK·ΔX kept) is linear in the errors too; superposition then holds to the
     solver's iteration tolerance, not to round-off: at 1e-13 (GMRES residual and pruned lines) the
@@ -152,6 +153,7 @@ def test_quantile_interval_covers_at_its_confidence():
     assert quantile_ci(np.arange(10.0), 0.99)["ci_high"] is None    # ten samples bound no 99 % quantile from above
 
 
+@pytest.mark.slow
 def test_command_writes_samples_and_statistics(model, tmp_path):
     st, prep, units, tables = model
     r = CliRunner().invoke(app, ["montecarlo", str(_write(tmp_path, STUDY.format(precision="single"))), "--out",

@@ -211,6 +211,7 @@ orders = ["fp", "fs1"]
 """
 
 
+@pytest.mark.slow
 def test_command_killed_and_resumed_on_the_reduced_case(tmp_path):
     study, out = tmp_path / "study.toml", tmp_path / "opt"
     study.write_text(REAL)

@@ -17,6 +17,7 @@ from mbs.system import assemble
 from conftest import ISOTROPIC_CARRIER_JOURNALS, RIGID
 
 
+@pytest.mark.slow
 def test_harmonic_balance_equals_long_time_integration_of_the_periodic_system():
     """Single stage with a 20 % mesh-stiffness harmonic (strong parametric coupling ΔK·ΔX): integrate the
     LPTV equations with solve_ivp from rest until the transient has decayed (e^-18), compare two mesh

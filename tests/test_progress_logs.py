@@ -47,6 +47,7 @@ def stage(tmp_path):
     return f
 
 
+@pytest.mark.slow
 def test_transient_prints_progress_lines_in_a_log(tmp_path, stage, monkeypatch):
     monkeypatch.setenv("GEARBOX_PROGRESS_INTERVAL", "0")
     r = CliRunner().invoke(app, ["transient", str(stage), "--out", str(tmp_path / "o"), "--no-figures"])

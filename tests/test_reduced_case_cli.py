@@ -45,6 +45,7 @@ def gearbox(*argv):
     return r.exit_code, r.stderr
 
 
+@pytest.mark.slow
 def test_reduce_on_a_mesh_writes_the_case_and_mode_shapes(tmp_path):
     import meshio
 
@@ -103,6 +104,7 @@ def _gmsh_stl(path, build, h):
         gmsh.write(str(path))
 
 
+@pytest.mark.slow
 def test_stl_import_end_to_end(tmp_path):
     """Two watertight STL bodies (written in mm with trimesh) -> TOML [stl] -> Tet10 mesh with the
     named groups by the cylinder selection rule -> two-level reduction -> case file."""

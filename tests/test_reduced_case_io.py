@@ -39,6 +39,7 @@ def test_meshing_is_reproducible(tiny_msh, tmp_path):
     assert a.n_nodes == b.n_nodes and a.content_hash() == b.content_hash()
 
 
+@pytest.mark.slow
 def test_shell_cache_by_content_hash(tiny_msh, tmp_path):
     mesh = read_mesh(tiny_msh)
     layout = Layout.from_geometry(CaseGeometry.from_gears())
@@ -134,6 +135,7 @@ def test_default_case_api_signature():
     assert sig.parameters["c_radial_Ns_m"].default == 6.6e5
 
 
+@pytest.mark.slow
 def test_interrupted_reduction_resumes_after_the_finished_shell(tiny_msh, tmp_path):
     """Killed while the outer shell is being reduced: the inner shell's checkpoint is on disk, the
     next call reads it instead of reducing it again (no 'assemble' of the inner shell), and the

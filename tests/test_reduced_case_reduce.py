@@ -72,6 +72,7 @@ def test_mesh_groups_and_masters(tiny):
     assert np.abs(inf.master_xyz - layout.master_xyz).max() < 2e-3
 
 
+@pytest.mark.slow
 def test_two_level_equals_direct_and_cb_equals_full_fe(tiny):
     g, mesh, layout, case = tiny
     for n, k in [(18, 7.3e6), (3, 7.3e8)]:
@@ -333,6 +334,7 @@ def _unreduced_response(mesh, layout, iso, freqs_Hz, dofs, zeta=0.01):
     return np.array(H), np.array(T)
 
 
+@pytest.mark.slow
 def test_reduced_case_matches_the_unreduced_fe_model_with_the_paper_dashpots(tiny):
     """Bore receptances and bore-to-foundation transfer of the two-level superelement against the
     unreduced FE model with the paper's isolators (18 x 7.3e6 N/m, 6.6e5 N s/m).  The dashpots are
@@ -394,6 +396,7 @@ def test_lowest_modes_equal_a_dense_eigensolution(backend):
     assert len(f0) == 0 and Phi0.shape == (m ** 3, 0)
 
 
+@pytest.mark.slow
 def test_isolator_count_subset_of_seats(tiny):
     """Shells reduced with seats for a subset of counts only: fewer attachment DOFs, the same
     superelement as the direct reduction for a count in the subset (0.5 %, as the full set),
@@ -461,6 +464,7 @@ def test_out_of_core_factor_equals_in_core(tmp_path, monkeypatch):
         SPDSolver(K, backend="pardiso", out_of_core="sometimes")
 
 
+@pytest.mark.slow
 def test_single_precision_factor_reduces_like_double(tiny, monkeypatch):
     """Single-precision PARDISO factors (the default from 0.25 M DOF on, forced here): the solves
     carry ~1e-4 errors, but every basis enters explicit Rayleigh-Ritz projections with the

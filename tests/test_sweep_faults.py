@@ -8,6 +8,8 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
+
 from mbs.atomic import owner_tag
 from mbs.sweep import ResultStore, SerialExecutor, generate_cases, loads_spec, run_sweep
 
@@ -37,6 +39,7 @@ def _records(out: Path) -> list[dict]:
     return [json.loads(p.read_text()) for p in sorted((out / "cases").glob("*.json"))]
 
 
+@pytest.mark.slow
 def test_two_sweeps_on_one_store_compute_each_case_once(tmp_path):
     n = 10
     (tmp_path / "s.toml").write_text(SWEEP.format(periods=300, n=n))
@@ -76,6 +79,7 @@ def test_claim_of_a_dead_process_is_taken_over(tmp_path):
     assert not store.claim_path(cases[0].key).exists() and store.claim_path(cases[1].key).exists()
 
 
+@pytest.mark.slow
 def test_ctrl_c_in_a_dask_sweep_is_one_clean_line(tmp_path):
     (tmp_path / "s.toml").write_text(SWEEP.format(periods=3000, n=8))
     # a shell starts background jobs with SIGINT ignored, and Python keeps an inherited SIG_IGN: restore the

@@ -15,6 +15,8 @@ static loads no longer redistribute with the isolators (the journals' and planet
 import numpy as np
 import pytest
 
+pytestmark = pytest.mark.slow       # the quick tier (-m "not slow") leaves this module out
+
 from mbs.sweep import SerialExecutor, loads_spec, run_sweep
 
 

@@ -68,6 +68,7 @@ def test_static_state_reproduced_in_carrier_frame_with_case():
     assert r.t[-1] * s.Omega > 0.05
 
 
+@pytest.mark.slow
 def test_full_model_transient_vs_exact_and_the_cause_of_the_fourier_difference():
     """Transient = exact periodic steady state within 2e-3 (bearing RMS, LSC) for both bearing laws;
     the Fourier solution departs from it where ΔK·ΔX matters (differential LSC > 5 %, carrier journals

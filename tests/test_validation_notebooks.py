@@ -18,6 +18,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.slow       # the quick tier (-m "not slow") leaves this module out
+
 ROOT = Path(__file__).resolve().parent.parent
 VALIDATION = ROOT / "validation"
 NOTEBOOKS = sorted(p for p in VALIDATION.glob("*.py") if not p.name.startswith("_"))
