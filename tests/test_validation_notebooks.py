@@ -141,10 +141,24 @@ def test_check_fe_case_craig_bampton_vs_full_fe(figures_dir):
 
 # ----------------------------------------------------------------------------------------------
 # paper reproduction: the tables exist, are complete, and the explanations they give hold
-def _complete(table):
-    assert table
-    for row in table:
-        assert all(str(v).strip() for v in row.values()), row
+def _fig05_table_shows_the_baseline(table, base):
+    """The paper-vs-ours rows print the baseline's own numbers (a table that drifted from its data fails)."""
+    rows = {row["quantity"]: row for row in table}
+    o = base["output"]
+    for d in ("Z", "Y"):
+        assert rows[f"output {d} range [N]"]["ours"] == f"{o[f'{d}_min']:.0f} … {o[f'{d}_max']:.0f}"
+    assert rows["output: Z amplitude > Y"]["ours"] == ("yes" if o["Z_ptp"] > o["Y_ptp"] else "no")
+
+
+def _fig07_table_shows_the_ranges(table, ours, paper):
+    """Each mesh row prints our range and its difference to the paper's, from the notebook's numbers."""
+    rows = {row["stage / mesh"]: row for row in table}
+    for key, (lo, hi) in paper.items():
+        if key not in ours or not isinstance(ours[key], (list, tuple)):
+            continue
+        a, b = ours[key]
+        assert rows[key]["ours"] == f"{a:.3f} – {b:.3f}", key
+        assert rows[key]["difference (min, max)"] == f"{a - lo:+.3f}, {b - hi:+.3f}", key
 
 
 def _verdicts(rows):
@@ -160,7 +174,7 @@ def _verdicts(rows):
 def test_paper_fig05_06(figures_dir, reproduction_dir):
     r = run_notebook("paper_fig05_06_bearing_forces", figures_dir, reproduction_dir)
     _verdicts(r["verdicts"])
-    _complete(r["table"])
+    _fig05_table_shows_the_baseline(r["table"], r["baseline"])
     inp, out = r["baseline"]["input"], r["baseline"]["output"]
     # the tilting carrier shares its weight by the lever rule (the table's row): input : output = 5.63 on the
     # default stations, and neither journal is pinched (|mean Z| < 10 % of |mean Y|)
@@ -184,8 +198,8 @@ def test_paper_fig05_06(figures_dir, reproduction_dir):
 def test_paper_fig07_08(figures_dir, reproduction_dir):
     r = run_notebook("paper_fig07_08_lsc", figures_dir, reproduction_dir)
     _verdicts(r["verdicts"])
-    _complete(r["table"])
     ours, paper = r["ours"], r["paper"]
+    _fig07_table_shows_the_ranges(r["table"], ours, paper)
     # with the paper's method the differential-stage LSC lands near the paper's (B 1.133)
     assert ours["differential B"] == pytest.approx(paper["differential internal"][1], abs=0.05)
     for kind in ("external", "internal"):
