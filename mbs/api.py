@@ -18,6 +18,7 @@ from .results import Results, static_element_loads
 from .system import LinearSystem, assemble
 from .train import build_train
 from .units import ConfigError
+from .solvers.modal import run_modal, state_matrix
 
 
 def load_config(path=None) -> GearboxConfig:
@@ -104,7 +105,6 @@ class UnstableSystem(ValueError):
 
 def check_stability(system: LinearSystem) -> None:
     """Raise :class:`UnstableSystem` naming the mode if any LTI eigenvalue has a positive real part."""
-    from .solvers.modal import run_modal, state_matrix
     lam = sla.eigvals(state_matrix(system.M, system.D, system.K))   # no vectors: ~3x cheaper
     if not np.any(lam.real > 1e-9 * np.maximum(1.0, np.abs(lam))):
         return

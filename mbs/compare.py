@@ -20,6 +20,11 @@ import numpy as np
 
 from .metrics import DIRECTIONS
 from .results import Results
+from . import api
+from .compare_plots import overlay_figures
+from .solvers.exact import run_periodic
+from .solvers.fourier import run_fourier
+from .solvers.transient import options_from_config, run_transient, transient_results
 
 REFERENCES = ("exact", "fourier")
 TOLERANCE = 0.01          # transient vs a steady state on RMS and LSC: "agree" within 1 %
@@ -128,10 +133,6 @@ def run_compare(cfg, system=None, options=None, progress=None, against=REFERENCE
     ``status(message)`` -> context manager around the steady-state solves (progress display)."""
     from contextlib import nullcontext
 
-    from . import api
-    from .solvers.fourier import run_fourier
-    from .solvers.exact import run_periodic
-    from .solvers.transient import options_from_config, run_transient, transient_results
     status = status or (lambda msg: nullcontext())
     system = system or api.build_system(cfg)
     opts = options or options_from_config(cfg)
@@ -154,7 +155,6 @@ def run_compare(cfg, system=None, options=None, progress=None, against=REFERENCE
 
 
 def write_compare(tr: Results, refs: dict, cmp: dict, out_dir, figures: bool = True) -> Path:
-    from .compare_plots import overlay_figures
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     m = tr.response.meta

@@ -21,6 +21,7 @@ from .sweep.grid import modal_grid
 from .system import assemble
 from .train import build_train
 from .units import ConfigError
+from .plot_style import colours, legend_outside, merged_marks
 
 EXCITATIONS = ("f1", "f2", "fH", "fp", "fr1", "fs2", "fm")
 
@@ -48,7 +49,6 @@ class IsolatorMap:
         import matplotlib.pyplot as plt
         if ax is None:
             _, ax = plt.subplots(figsize=(8, 5.5), constrained_layout=True)
-        from .plot_style import colours, legend_outside, merged_marks
         x = self.values / (1e6 if self.parameter == "isolator_stiffness_N_m" else 1.0)
         fmax = fmax_Hz or 1.3 * self.excitations_Hz["f1"]
         for k in range(self.frequencies_Hz.shape[1]):

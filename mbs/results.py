@@ -33,6 +33,8 @@ from .atomic import atomic_output, atomic_write_text
 from .metrics import DIRECTIONS, force_record, rms_dynamic, rms_resultant
 from .response import Response
 from .spectra import bearing_rms_by_group
+from . import __version__
+from .solvers.fourier import static_state
 
 
 def coupling_forces(resp: Response, couplings) -> dict[str, np.ndarray]:
@@ -57,7 +59,6 @@ def coupling_forces(resp: Response, couplings) -> dict[str, np.ndarray]:
 def static_response(system, lines=None, samples: int = 64) -> Response:
     """The static state (:func:`mbs.solvers.fourier.static_state`, or the given lines) on one carrier
     revolution (``samples`` instants; one mesh period if the carrier does not turn)."""
-    from .solvers.fourier import static_state
     X = static_state(system) if lines is None else lines
     W = abs(system.Omega)
     T = 2 * np.pi / W if W > 0 else 1.0
@@ -267,7 +268,6 @@ class Results:
 
     def to_dataset(self):
         import xarray as xr
-        from . import __version__
         names = list(self.bearing)
         F = np.stack([self.bearing[n] for n in names])
         mnames = list(self.mesh)

@@ -20,12 +20,15 @@ import traceback
 import numpy as np
 
 from ..sweep.threads import single_thread
+from ..config import from_dict
+from ..montecarlo.responses import build_at_loads, solve
+from ..results import Results
+from ..solvers.modal import run_modal
 
 EVALUATOR = "design-1"    # part of the store key: records of other evaluators are never mixed in
 
 
 def _modes(system) -> dict:
-    from ..solvers.modal import run_modal
     md = run_modal(system)
     case = np.array([d.startswith("case.") for d in system.dof_names])
     ph = md.shapes
@@ -38,9 +41,6 @@ def _modes(system) -> dict:
 
 def evaluate_design(job: dict):
     """``(record, None)`` for ``{"key", "config", "loads", "solver", "values"}`` (the sweep executor's protocol)."""
-    from ..config import from_dict
-    from ..montecarlo.responses import build_at_loads, solve
-    from ..results import Results
     record = {"key": job["key"], "values": job["values"], "solver": job["solver"], "config": job["config"],
               "evaluator": EVALUATOR, "worker": f"{socket.gethostname()}:{os.getpid()}"}
     t0 = time.perf_counter()

@@ -23,6 +23,9 @@ from ..sweep.store import ResultStore
 from ..ticker import Ticker
 from .evaluate import EVALUATOR, assess, evaluate_design
 from .study import DesignStudy
+from ..config import from_dict
+from ..sweep.cases import resolved_config
+from ..sweep.spec import set_path
 
 BIG = 1e30            # objective of a design without a steady state (pymoo needs finite numbers)
 SIGNIFICANT = 3       # stiffness and damping taken to 3 significant digits (an isolator catalogue's resolution)
@@ -56,9 +59,6 @@ def decode(study: DesignStudy, x: dict) -> dict:
 
 def design_config(study: DesignStudy, values: dict) -> dict:
     """Resolved config table of a design: the study's gearbox with the variable values."""
-    from ..config import from_dict
-    from ..sweep.cases import resolved_config
-    from ..sweep.spec import set_path
     t = copy.deepcopy(study.base)
     for path, x in values.items():
         set_path(t, path, x)

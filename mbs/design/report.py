@@ -14,6 +14,11 @@ from pathlib import Path
 
 from ..sweep.store import jsonable
 from .pareto import chosen, design_entry
+from .. import api
+from ..config import from_dict
+from ..ticker import Ticker
+from .figures import history_plot, pareto_plot
+from .summary import markdown
 
 
 def comparison(result) -> dict:
@@ -71,8 +76,6 @@ def to_toml(d: dict) -> str:
 
 def _run_design(record: dict, out: Path) -> dict:
     """``gearbox run`` of a design (film loads iterated, stability checked) into ``out``; its summary."""
-    from .. import api
-    from ..config import from_dict
     cfg = from_dict(record["config"])
     res = api.run(cfg)
     out.mkdir(parents=True, exist_ok=True)
@@ -84,8 +87,6 @@ def _run_design(record: dict, out: Path) -> dict:
 
 def write(result, out: Path, progress: bool = False) -> dict:
     """Write every output into ``out`` (a staging directory); the pareto.json content."""
-    from ..ticker import Ticker
-    from .figures import history_plot, pareto_plot
     out = Path(out)
     st = result.study
     picks = chosen(st, result.front, st.report)
@@ -116,6 +117,5 @@ def write(result, out: Path, progress: bool = False) -> dict:
     (out / "pareto.json").write_text(json.dumps(jsonable(doc), indent=1))
     pareto_plot(result, picks, out / "pareto.png")
     history_plot(result, out / "history.png")
-    from .summary import markdown
     (out / "report.md").write_text(markdown(result, doc))
     return doc

@@ -11,6 +11,11 @@ from ..ticker import Ticker
 from .optimizer import Evaluations, run_generations
 from .pareto import pareto_set
 from .study import VARIABLES, DesignStudy
+from .. import api
+from ..campbell import excitation
+from ..montecarlo.responses import nominal_loads
+from ..sweep import generate_cases, load_spec
+from ..sweep.spec import get_path
 
 
 @dataclass
@@ -29,9 +34,6 @@ class OptimizeResult:
 
 def nominal(study: DesignStudy) -> tuple[dict, dict, float]:
     """Static film loads of the study's gearbox (its own isolators), excitation frequencies [Hz] and speed."""
-    from .. import api
-    from ..campbell import excitation
-    from ..montecarlo.responses import nominal_loads
     cfg = study.config()
     system = api.build_system(cfg)
     return nominal_loads(system), excitation(cfg), cfg.operating.input_speed
@@ -39,8 +41,6 @@ def nominal(study: DesignStudy) -> tuple[dict, dict, float]:
 
 def reference_designs(study: DesignStudy) -> list[tuple[str, dict]]:
     """(label, isolator settings) of every case of the study's reference sweeps, laid on the study's gearbox."""
-    from ..sweep import generate_cases, load_spec
-    from ..sweep.spec import get_path
     out = []
     for path in study.references:
         for c in generate_cases(load_spec(path)):

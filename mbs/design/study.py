@@ -57,6 +57,9 @@ from pathlib import Path
 from gearbox_base.files import parse_toml, read_text_file
 
 from ..units import ConfigError, to_si
+from ..campbell import ORDERS
+from ..config import Case, from_dict
+from ..sweep.spec import _base_table
 
 VARIABLES = {"case.n_isolators": ("integer", None), "case.isolator_stiffness": ("log", "stiffness"),
              "case.isolator_damping": ("log", "damping"), "case.seat_layout": ("choice", None)}
@@ -123,7 +126,6 @@ class DesignStudy:
     bearing_names: tuple = field(default=())   # the config's reported bearings
 
     def config(self):
-        from ..config import from_dict
         return from_dict(self.base)
 
 
@@ -205,7 +207,6 @@ def _limits(t, where: str, names, kind: str) -> dict:
 
 
 def _resonance(t) -> Resonance:
-    from ..campbell import ORDERS
     t = _table(t, "constraints.resonance", ("speed_range", "orders", "margin", "max_frequency", "case_energy",
                                             "amplification"))
     sr = t.get("speed_range")
@@ -232,7 +233,6 @@ def _resonance(t) -> Resonance:
 def _layout_choices() -> tuple:
     import dataclasses
 
-    from ..config import Case
     return next(f for f in dataclasses.fields(Case) if f.name == "seat_layout").metadata["choices"]
 
 
@@ -285,8 +285,6 @@ def study_from_dict(table: dict, base_dir: Path = Path("."), source_text: str = 
     title = opt.get("title", "")
     if not isinstance(title, str):
         raise ConfigError("optimize.title: expected a string")
-    from ..config import from_dict
-    from ..sweep.spec import _base_table
     base = _base_table(opt.get("base"), table.get("config", {}), base_dir)
     try:
         cfg = from_dict(base)

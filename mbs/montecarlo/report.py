@@ -16,6 +16,7 @@ import numpy as np
 
 from . import stats
 from .runner import MonteCarloResult
+from .. import __version__
 
 
 def series(res: MonteCarloResult) -> dict[str, tuple[np.ndarray, str]]:
@@ -36,7 +37,6 @@ def series(res: MonteCarloResult) -> dict[str, tuple[np.ndarray, str]]:
 
 
 def summary(res: MonteCarloResult) -> dict:
-    from .. import __version__
     s = series(res)
     headline = [k for k in s if k.startswith("B.")] + [k for k in ("rms_dynamic.foundation", "peak.foundation") if k in s]
     return {"title": res.study.title, "samples": res.n, "seed": res.seed, "solver": res.study.solver,
@@ -66,7 +66,6 @@ def to_dataset(res: MonteCarloResult):
     for what, long in (("peak", "largest resultant force over the window"), ("rms_total", "RMS resultant (Eq. 31)"),
                        ("rms_dynamic", "RMS resultant of the force minus its mean (Eq. 31)")):
         ds[what] = (("sample", "quantity"), res.outputs[what], {"units": "N", "long_name": long})
-    from .. import __version__
     ds.attrs.update({"seed": res.seed, "solver": res.study.solver, "precision": res.study.precision,
                      "window_s": res.meta["window_s"], "study_toml": res.study.source_text,
                      "unit_responses": json.dumps(res.unit_names), "package_version": __version__})

@@ -18,6 +18,12 @@ import dataclasses
 import numpy as np
 
 from ..sweep.threads import single_thread
+from .. import api
+from ..config import from_dict
+from ..results import bearing_forces, foundation_force, mesh_forces
+from ..solvers.exact import run_periodic
+from ..system import assemble
+from ..train import build_train
 
 
 def nominal_loads(system) -> dict:
@@ -28,9 +34,6 @@ def nominal_loads(system) -> dict:
 def build_at_loads(cfg, loads: dict, case=None, loaded: bool = True):
     """The linear system of ``cfg`` with the film coefficients at ``loads``; ``loaded=False`` drops the
     torques, the weights and the centrifugal loads (a unit error's response alone)."""
-    from .. import api
-    from ..system import assemble
-    from ..train import build_train
     case = api.load_case(cfg) if case is None else case
     train = build_train(cfg, case, {k: np.asarray(v, float) for k, v in loads.items()}, theory=cfg.bearings.theory)
     if not loaded:
@@ -44,13 +47,11 @@ def solve(system, cfg, solver: str):
     if solver == "fourier":
         from ..solvers.fourier import run_fourier
         return run_fourier(system, **grid)
-    from ..solvers.exact import run_periodic
     return run_periodic(system, **grid, tol=cfg.solver.exact_tolerance, prune=cfg.solver.exact_tolerance)
 
 
 def histories(resp) -> dict:
     """Mesh forces (meshes, T), bearing forces (bearings, 2, T) and foundation force (2, T) [N]."""
-    from ..results import bearing_forces, foundation_force, mesh_forces
     mf = mesh_forces(resp)
     bf = bearing_forces(resp)
     fnd = foundation_force(resp, bf)[0]
@@ -70,7 +71,6 @@ def layout(system, resp) -> dict:
 
 def unit_job(job: dict) -> dict:
     """Histories of one unit.  ``job``: ``{"key", "config" (resolved table), "loads", "solver", "loaded"}``."""
-    from ..config import from_dict
     with single_thread():
         cfg = from_dict(job["config"])
         system = build_at_loads(cfg, job["loads"], loaded=job["loaded"])

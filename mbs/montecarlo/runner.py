@@ -18,6 +18,11 @@ from ..sweep.threads import single_thread
 from ..ticker import Ticker
 from .study import MonteCarloStudy
 from .variables import Variable, base_table, draw, unit_table, variables
+from .. import api
+from ..config import from_dict
+from .evaluate import evaluate
+from .responses import nominal_loads, unit_job
+from .tables import build_tables
 
 
 @dataclass
@@ -41,7 +46,6 @@ class MonteCarloResult:
 
 def chunk_job(job: dict) -> dict:
     """Draw and evaluate one chunk: ``{"key", "tables", "variables", "seed", "chunk", "n"}``."""
-    from .evaluate import evaluate
     with single_thread():
         inputs, C = draw(job["variables"], job["seed"], job["chunk"], job["n"])
         return {"chunk": job["chunk"], "inputs": inputs, "outputs": evaluate(job["tables"], C)}
@@ -49,9 +53,6 @@ def chunk_job(job: dict) -> dict:
 
 def prepare(study: MonteCarloStudy, progress: bool = False) -> dict:
     """The error-free config, its static loads and the unit jobs (validates everything first)."""
-    from .. import api
-    from ..config import from_dict
-    from .responses import nominal_loads
     cfg = study.config()
     vars_ = variables(study, cfg)
     base = base_table(study, cfg)
@@ -70,7 +71,6 @@ def prepare(study: MonteCarloStudy, progress: bool = False) -> dict:
 
 def unit_responses(prep: dict, executor: Executor, progress: bool = False) -> list[dict]:
     """Histories of the error-free response and every unit, in coefficient order."""
-    from .responses import unit_job
     got = {}
     with Ticker(len(prep["jobs"]), "unit responses", enabled=progress) as tick:
         for job, res, exc in executor.map_unordered(unit_job, prep["jobs"]):
@@ -84,7 +84,6 @@ def unit_responses(prep: dict, executor: Executor, progress: bool = False) -> li
 def run_montecarlo(study: MonteCarloStudy, executor: Executor, samples: int | None = None, seed: int | None = None,
                    progress: bool = False) -> MonteCarloResult:
     """Every sample of the study (``samples``, ``seed`` default to the study's)."""
-    from .tables import build_tables
     n = study.samples if samples is None else samples
     seed = study.seed if seed is None else seed
     t0 = time.perf_counter()

@@ -53,6 +53,8 @@ import numpy as np
 from gearbox_base.files import parse_toml, read_text_file
 
 from ..units import ConfigError, to_si
+from ..config import from_dict, member_names
+from ..sweep.spec import _base_table
 
 SOLVERS = ("fourier", "exact")
 PRECISIONS = ("single", "double")
@@ -123,7 +125,6 @@ class MonteCarloStudy:
     source_text: str = ""
 
     def config(self):
-        from ..config import from_dict
         return from_dict(self.base)
 
 
@@ -240,8 +241,6 @@ def study_from_dict(table: dict, base_dir=".", source_text: str = "") -> MonteCa
     title = mc.get("title", "")
     if not isinstance(title, str):
         raise ConfigError("montecarlo.title: expected a string")
-    from ..sweep.spec import _base_table
-    from ..config import from_dict, member_names
     base = _base_table(mc.get("base"), table.get("config", {}), Path(base_dir))
     try:
         cfg = from_dict(base)

@@ -22,6 +22,9 @@ import numpy as np
 
 from ..units import ConfigError
 from .study import MonteCarloStudy
+from ..config import from_dict, member_names
+from ..sweep.cases import resolved_config
+from ..train_rules import iso1328_tolerances
 
 UNIT = 1e-6   # m: size of every unit error (coefficients are in µm)
 #: family -> (config field of the amplitude / components, config field of the phase)
@@ -61,7 +64,6 @@ class Variable:
 
 def variables(study: MonteCarloStudy, cfg=None) -> list[Variable]:
     """The study's variables in draw order (families as written, members as listed)."""
-    from ..train_rules import iso1328_tolerances
     cfg = cfg or study.config()
     tol = iso1328_tolerances(cfg, study.grade)
     tol_key = {"eccentricity": "eccentricity", "pin_position": "pin", "transmission_error": "transmission_error"}
@@ -88,7 +90,6 @@ def variables(study: MonteCarloStudy, cfg=None) -> list[Variable]:
 
 def base_table(study: MonteCarloStudy, cfg) -> dict:
     """Resolved config table of the error-free gearbox: the study's base with every randomised error zero."""
-    from ..sweep.cases import resolved_config
     d = resolved_config(cfg)
     err = d["errors"]
     for fam in study.families:
@@ -102,7 +103,6 @@ def unit_table(base: dict, unit: str) -> dict:
     """Config table of one unit error (``family.member.part``) and no other: ``base`` with every error
     of every member zero (also those the study leaves deterministic: they are in the error-free
     response, which is superposed once) and the unit error at 1 µm."""
-    from ..config import member_names
     family, member, part = unit.split(".")
     d = copy.deepcopy(base)
     err = d["errors"]
@@ -121,7 +121,6 @@ def unit_table(base: dict, unit: str) -> dict:
 
 
 def from_table(d: dict):
-    from ..config import from_dict
     return from_dict(d)
 
 

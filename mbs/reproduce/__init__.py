@@ -20,6 +20,8 @@ from .figures import study_figures
 from .plan import QUICK_STIFFNESS, STIFFNESS_N_PER_UM, run_studies, studies
 from .answer import answer
 from .report import claim_rows, physics_row, sensitivity
+from ..atomic import atomic_output
+from .physics import isolator_roots
 
 PHYSICS_DAMPING = (0.0, 6.6e3, 6.6e4, 6.6e5)
 
@@ -34,7 +36,6 @@ def run_reproduction(out, solvers=("fourier", "exact"), quick: bool = False, sen
     data = StudyData(run_studies(plan, out, executor, progress, log), out, quick)
     t_studies = time.perf_counter() - t0
     freqs = dict(data.baseline_summary(solvers[0])["frequencies_Hz"])
-    from .physics import isolator_roots
     grid = [k * 1e6 for k in (QUICK_STIFFNESS if quick else STIFFNESS_N_PER_UM)]
     t = time.perf_counter()
     phys = {c: isolator_roots(grid, c, freqs_Hz=freqs) for c in (PHYSICS_DAMPING[-2:] if quick else PHYSICS_DAMPING)}
@@ -75,7 +76,6 @@ def load_or_run(out, quick: bool = False, **kw) -> tuple[dict, StudyData]:
 
 
 def _write(path: Path, text: str):
-    from ..atomic import atomic_output
     with atomic_output(path) as tmp:
         Path(tmp).write_text(text)
 

@@ -17,6 +17,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..config_sections import Case
+from ..sweep import loads_spec, run_sweep
+from ..sweep.executors import make_executor
 
 COUNTS = tuple(range(3, 19))
 COUNTS_SENSITIVITY = (3, 6, 9, 12, 15, 18)
@@ -106,8 +108,6 @@ def studies(solvers: tuple[str, ...], quick: bool = False, sensitivity: bool = T
 
 def run_studies(plan: list[Study], out: Path, executor=None, progress: bool = False, log=print) -> dict:
     """Run (or resume) every study of ``plan`` under ``out/studies``; {study name: combined Dataset}."""
-    from ..sweep import loads_spec, run_sweep
-    from ..sweep.executors import make_executor
     own = executor is None
     ex = make_executor() if own else executor
     data = {}

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..units import ConfigError
 from .spec import SweepSpec, get_path, set_path
+from ..config import from_dict
 
 #: sections a lumped single-stage config may carry (see mbs.config.from_dict)
 _LUMPED_KEEP = ("lumped_stage", "solver", "operating", "overrides", "bearing_coefficients")
@@ -91,7 +92,6 @@ def _points(spec: SweepSpec) -> list[tuple[dict, tuple]]:
 
 def generate_cases(spec: SweepSpec) -> list[Case]:
     """Every case of the sweep, resolved and validated (one-line ConfigError on the first bad one)."""
-    from ..config import from_dict
     out, seen = [], {}
     for i, (point, pos) in enumerate(_points(spec)):
         table = copy.deepcopy(spec.base)

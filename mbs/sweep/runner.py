@@ -12,6 +12,7 @@ from .executors import Executor, make_executor
 from .spec import SweepSpec
 from .store import ResultStore
 from .worker import failure_record, run_case, warm_up
+from ..progress import status
 
 
 @dataclass
@@ -165,7 +166,6 @@ def _prepare(executor: Executor, todo: list[Case], progress: bool = False):
         return
     from contextlib import nullcontext
 
-    from ..progress import status
     job = reduced[0].job()
     with status("reduced case shells (built once, then cached)") if progress else nullcontext():
         warm_up(job)

@@ -49,6 +49,8 @@ from gearbox_base.files import parse_toml, read_text_file
 
 from ..api import SOLVERS
 from ..units import ConfigError, to_si
+from ..config import OVERRIDABLE, _merge, default_toml_text, from_dict, read_toml
+from ..config_sections import SECTIONS, LumpedStage
 
 MODES = ("product", "zip")
 _TABLES = ("sweep", "config", "parameters", "cases")
@@ -92,13 +94,11 @@ class SweepSpec:
 
 # ---------------------------------------------------------------------------------------- schema
 def _sections():
-    from ..config_sections import SECTIONS, LumpedStage
     return {**SECTIONS, "lumped_stage": LumpedStage}
 
 
 def field_info(path: str) -> dict | None:
     """``{"kind", "integer", "type"}`` of a dotted config path, ``None`` if the schema has no such field."""
-    from ..config import OVERRIDABLE
     parts = path.split(".")
     if parts[0] == "overrides" and len(parts) >= 3:
         kind = OVERRIDABLE.get(parts[1])
@@ -159,7 +159,6 @@ def loads_spec(text: str, base_dir: str | Path = ".", source_path: str = "") -> 
 
 
 def _base_table(base_file, inline: dict, base_dir: Path) -> dict:
-    from ..config import _merge, default_toml_text, read_toml
     user: dict = {}
     if base_file:
         if not isinstance(base_file, str):
@@ -177,7 +176,6 @@ def _base_table(base_file, inline: dict, base_dir: Path) -> dict:
 
 def _check_builds(base: dict, path: str, value, where: str):
     """Build the config with ``path = value`` to check the field name against the schema."""
-    from ..config import from_dict
     t = copy.deepcopy(base)
     set_path(t, path, value)
     try:

@@ -13,12 +13,12 @@ import time
 import traceback
 
 from .threads import single_thread
+from .. import api
+from ..config import from_dict
 
 
 def run_case(job: dict):
     """``(record, dataset or None)`` for one job made by :meth:`mbs.sweep.cases.Case.job`."""
-    from .. import api
-    from ..config import from_dict
     record = {"key": job["key"], "values": job["values"], "solver": job["solver"], "config": job["config"],
               "worker": f"{socket.gethostname()}:{os.getpid()}"}
     t0 = time.perf_counter()
@@ -59,8 +59,6 @@ def failure_record(job: dict, exc: BaseException) -> dict:
 
 def warm_up(job: dict) -> float:
     """Build the case superelement of ``job`` once (fills the reduced-case caches); seconds taken."""
-    from .. import api
-    from ..config import from_dict
     t = time.perf_counter()
     try:
         with single_thread():
