@@ -12,6 +12,9 @@ pip install 46 s (wheels cached locally); ``gearbox run --out out`` 16.7 s wall 
 (``time``), 19.1 s / 18.2 s CPU in a second run through this script; the cache stays empty. Before
 the default case was installed with the package, the same run first meshed and reduced the case
 (97 s for the reduction alone at similar load).
+Measured 2026-12-18 03:48 from a fresh clone of main (46d592b) on the quiet machine (load 0.9): venv +
+pip install 47.6 s; ``gearbox run --out out`` 7.9 s wall, exit 0; the cache stays empty.  (The CPU figure
+the script prints, 53.5 s, is RUSAGE_CHILDREN and includes the install's processes.)
 """
 from __future__ import annotations
 
