@@ -139,3 +139,29 @@ def to_table(obj) -> dict:
         else:
             out[f.name] = v
     return out
+
+
+# ----------------------------------------------------------------- study files (sweep, optimize, montecarlo)
+def known_tables(table: dict, allowed: tuple, what: str) -> None:
+    """A one-line ConfigError for the first table of ``table`` that ``allowed`` does not name; ``what`` says
+    what the file is ("a sweep file")."""
+    unknown = sorted(set(table) - set(allowed))
+    if unknown:
+        raise ConfigError(f"{unknown[0]}: unknown table of {what}; allowed: {', '.join(allowed)}")
+
+
+def settings_table(t, where: str, allowed) -> dict:
+    """``t`` if it is a table whose keys are all in ``allowed``, else a one-line ConfigError at ``where``."""
+    if not isinstance(t, dict):
+        raise ConfigError(f"{where}: expected a table")
+    bad = sorted(set(t) - set(allowed))
+    if bad:
+        raise ConfigError(f"{where}.{bad[0]}: unknown setting; allowed here: {', '.join(allowed)}")
+    return t
+
+
+def integer_at_least(value, where: str, lo: int = 1) -> int:
+    """``value`` if it is an integer >= ``lo`` (not a bool), else a one-line ConfigError at ``where``."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < lo:
+        raise ConfigError(f"{where}: expected an integer >= {lo}, got {value!r}")
+    return value

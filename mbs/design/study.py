@@ -56,6 +56,7 @@ from pathlib import Path
 
 from gearbox_base.files import parse_toml, read_text_file
 
+from ..options import integer_at_least, known_tables, settings_table
 from ..units import ConfigError, to_si
 from ..campbell import ORDERS
 from ..config import Case, from_dict
@@ -138,21 +139,6 @@ def loads_study(text: str, base_dir=".") -> DesignStudy:
     return study_from_dict(parse_toml(text, "optimize"), Path(base_dir), text)
 
 
-def _int(value, where: str, lo: int = 1) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < lo:
-        raise ConfigError(f"{where}: expected an integer >= {lo}, got {value!r}")
-    return value
-
-
-def _table(t, where: str, allowed: tuple) -> dict:
-    if not isinstance(t, dict):
-        raise ConfigError(f"{where}: expected a table")
-    bad = sorted(set(t) - set(allowed))
-    if bad:
-        raise ConfigError(f"{where}.{bad[0]}: unknown setting; allowed here: {', '.join(allowed)}")
-    return t
-
-
 def _variable(path: str, t) -> Variable:
     where = f"variables.{path}"
     if path not in VARIABLES:
@@ -163,11 +149,11 @@ def _variable(path: str, t) -> Variable:
         if not isinstance(t, list) or not t or any(c not in allowed for c in t) or len(set(t)) != len(t):
             raise ConfigError(f"{where}: give a list of distinct seat layouts from {', '.join(allowed)}")
         return Variable(path, kind, choices=tuple(t))
-    _table(t, where, ("low", "high"))
+    settings_table(t, where, ("low", "high"))
     if "low" not in t or "high" not in t:
         raise ConfigError(f"{where}: give low and high")
     if kind == "integer":
-        lo, hi = _int(t["low"], f"{where}.low", 3), _int(t["high"], f"{where}.high", 3)
+        lo, hi = integer_at_least(t["low"], f"{where}.low", 3), integer_at_least(t["high"], f"{where}.high", 3)
         if hi > 18 or lo > hi:
             raise ConfigError(f"{where}: isolator counts must satisfy 3 <= low <= high <= 18, got {lo}..{hi}")
         return Variable(path, kind, lo, hi)
@@ -181,7 +167,7 @@ def _variable(path: str, t) -> Variable:
 
 
 def _mass(t) -> MassRule:
-    t = _table(t, "mass", ("base", "spring", "k_ref", "spring_exponent", "damper", "c_ref", "damper_exponent"))
+    t = settings_table(t, "mass", ("base", "spring", "k_ref", "spring_exponent", "damper", "c_ref", "damper_exponent"))
     d = MassRule()
     kinds = {"base": "mass", "spring": "mass", "damper": "mass", "k_ref": "stiffness", "c_ref": "damping",
              "spring_exponent": "dimensionless", "damper_exponent": "dimensionless"}
@@ -207,7 +193,7 @@ def _limits(t, where: str, names, kind: str) -> dict:
 
 
 def _resonance(t) -> Resonance:
-    t = _table(t, "constraints.resonance", ("speed_range", "orders", "margin", "max_frequency", "case_energy",
+    t = settings_table(t, "constraints.resonance", ("speed_range", "orders", "margin", "max_frequency", "case_energy",
                                             "amplification"))
     sr = t.get("speed_range")
     if not isinstance(sr, list) or len(sr) != 2:
@@ -237,7 +223,7 @@ def _layout_choices() -> tuple:
 
 
 def _objectives(t, names) -> tuple[tuple, tuple]:
-    t = _table(t, "objectives", OBJECTIVES + ("bearings",))
+    t = settings_table(t, "objectives", OBJECTIVES + ("bearings",))
     chosen = []
     for k in OBJECTIVES:
         v = t.get(k, False)
@@ -271,14 +257,12 @@ def _references(refs, base_dir: Path) -> tuple:
 
 
 def study_from_dict(table: dict, base_dir: Path = Path("."), source_text: str = "") -> DesignStudy:
-    unknown = sorted(set(table) - set(_TABLES))
-    if unknown:
-        raise ConfigError(f"{unknown[0]}: unknown table of an optimisation study; allowed: {', '.join(_TABLES)}")
-    opt = _table(table.get("optimize", {}), "optimize", _KEYS)
-    population = _int(opt.get("population", 16), "optimize.population", 2)
-    generations = _int(opt.get("generations", 6), "optimize.generations", 1)
-    seed = _int(opt.get("seed", 1), "optimize.seed", 0)
-    report = _int(opt.get("report", 3), "optimize.report", 0)
+    known_tables(table, _TABLES, "an optimisation study")
+    opt = settings_table(table.get("optimize", {}), "optimize", _KEYS)
+    population = integer_at_least(opt.get("population", 16), "optimize.population", 2)
+    generations = integer_at_least(opt.get("generations", 6), "optimize.generations", 1)
+    seed = integer_at_least(opt.get("seed", 1), "optimize.seed", 0)
+    report = integer_at_least(opt.get("report", 3), "optimize.report", 0)
     solver = opt.get("solver", "fourier")
     if solver not in SOLVERS:
         raise ConfigError(f"optimize.solver: {solver!r} is not available; choose one of {', '.join(SOLVERS)}")
@@ -299,7 +283,7 @@ def study_from_dict(table: dict, base_dir: Path = Path("."), source_text: str = 
         raise ConfigError(f"variables: give at least one design variable from {', '.join(VARIABLES)}")
     variables = tuple(_variable(k, v) for k, v in vt.items())
     objectives, pats = _objectives(table.get("objectives", {"foundation": True}), names)
-    con = _table(table.get("constraints", {}), "constraints", ("lsc", "bearing_peak", "resonance"))
+    con = settings_table(table.get("constraints", {}), "constraints", ("lsc", "bearing_peak", "resonance"))
     lsc = con.get("lsc", {})
     if not isinstance(lsc, dict) or sorted(set(lsc) - {"differential", "encased"}):
         raise ConfigError("constraints.lsc: a table with differential and/or encased limits")

@@ -52,6 +52,7 @@ import numpy as np
 
 from gearbox_base.files import parse_toml, read_text_file
 
+from ..options import integer_at_least, known_tables, settings_table
 from ..units import ConfigError, to_si
 from ..config import from_dict, member_names
 from ..sweep.spec import _base_table
@@ -184,13 +185,8 @@ def _family(name: str, t, names: dict) -> ErrorFamily:
     where = f"errors.{name}"
     if name not in FAMILIES:
         raise ConfigError(f"{where}: unknown error family; choose from {', '.join(FAMILIES)}")
-    if not isinstance(t, dict):
-        raise ConfigError(f"{where}: expected a table")
     kind, comps, amp = FAMILIES[name]
-    allowed = {kind, *comps} | ({"phase"} if amp else set())
-    bad = sorted(set(t) - allowed)
-    if bad:
-        raise ConfigError(f"{where}.{bad[0]}: unknown setting; allowed here: {', '.join(sorted(allowed))}")
+    settings_table(t, where, sorted({kind, *comps} | ({"phase"} if amp else set())))
     sel = t.get(kind, "all")
     if sel == "all":
         members = tuple(names[kind])
@@ -211,27 +207,14 @@ def _family(name: str, t, names: dict) -> ErrorFamily:
     return ErrorFamily(name, members, dists, phase)
 
 
-def _positive_int(value, where: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-        raise ConfigError(f"{where}: expected an integer >= 1, got {value!r}")
-    return value
-
-
 def study_from_dict(table: dict, base_dir=".", source_text: str = "") -> MonteCarloStudy:
-    unknown = sorted(set(table) - set(_TABLES))
-    if unknown:
-        raise ConfigError(f"{unknown[0]}: unknown table of a Monte-Carlo study; allowed: {', '.join(_TABLES)}")
-    mc = table.get("montecarlo", {})
-    if not isinstance(mc, dict):
-        raise ConfigError("montecarlo: expected a table")
-    bad = sorted(set(mc) - set(_KEYS))
-    if bad:
-        raise ConfigError(f"montecarlo.{bad[0]}: unknown setting; allowed here: {', '.join(_KEYS)}")
-    samples = _positive_int(mc.get("samples", 10000), "montecarlo.samples")
+    known_tables(table, _TABLES, "a Monte-Carlo study")
+    mc = settings_table(table.get("montecarlo", {}), "montecarlo", _KEYS)
+    samples = integer_at_least(mc.get("samples", 10000), "montecarlo.samples")
     seed = mc.get("seed", 0)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ConfigError(f"montecarlo.seed: expected an integer >= 0, got {seed!r}")
-    chunk = _positive_int(mc.get("chunk", 2048), "montecarlo.chunk")
+    chunk = integer_at_least(mc.get("chunk", 2048), "montecarlo.chunk")
     solver, precision = mc.get("solver", "fourier"), mc.get("precision", "single")
     if solver not in SOLVERS:
         raise ConfigError(f"montecarlo.solver: {solver!r} is not available; choose one of {', '.join(SOLVERS)} "

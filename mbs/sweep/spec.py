@@ -48,6 +48,7 @@ import numpy as np
 from gearbox_base.files import parse_toml, read_text_file
 
 from ..api import SOLVERS
+from ..options import known_tables, settings_table
 from ..units import ConfigError, to_si
 from ..config import OVERRIDABLE, _merge, default_toml_text, from_dict, read_toml
 from ..config_sections import SECTIONS, LumpedStage
@@ -320,15 +321,8 @@ def _field_type(path: str):
 
 
 def spec_from_dict(table: dict, base_dir: str | Path = ".", source_text: str = "", source_path: str = "") -> SweepSpec:
-    unknown = sorted(set(table) - set(_TABLES))
-    if unknown:
-        raise ConfigError(f"{unknown[0]}: unknown table of a sweep file; allowed: {', '.join(_TABLES)}")
-    sw = table.get("sweep", {})
-    if not isinstance(sw, dict):
-        raise ConfigError("sweep: expected a table")
-    bad = sorted(set(sw) - set(_SWEEP_KEYS))
-    if bad:
-        raise ConfigError(f"sweep.{bad[0]}: unknown setting; allowed here: {', '.join(_SWEEP_KEYS)}")
+    known_tables(table, _TABLES, "a sweep file")
+    sw = settings_table(table.get("sweep", {}), "sweep", _SWEEP_KEYS)
     solver = sw.get("solver", "fourier")
     if solver not in SOLVERS:
         raise ConfigError(f"sweep.solver: {solver!r} is not available; choose one of {', '.join(SOLVERS)}")
