@@ -21,8 +21,7 @@
 # 2. **Craig-Bampton vs full FE** (`reduced_case.reduction.craig_bampton`): the same cantilever
 #    with one RBE2 master at the tip; the reduced model's lowest frequencies vs the full FE model's
 #    with the same tip master, as the modal cutoff rises.  **Tolerance**: 0.5 % on every full-FE
-#    mode below half the cutoff (the usual rule: keep fixed-interface modes to twice the highest frequency of interest; CB converges from above).  Only run if `reduced_case` provides the
-#    reduction; otherwise the cell says what is missing.
+#    mode below half the cutoff (the usual rule: keep fixed-interface modes to twice the highest frequency of interest; CB converges from above).
 #
 # The paper's FE (828 873 nodes, Tet10 twin-layer case) and its condensation are not reproduced here.
 
@@ -91,38 +90,29 @@ fe_pass = all(r["pass"] for r in rows if r["pass"] != "")
 # ## Craig-Bampton vs full FE
 
 # %%
-cb = {"status": "missing", "reason": ""}
-try:
-    from reduced_case.reduction import Master, craig_bampton
-except ImportError as e:
-    cb["reason"] = (f"reduced_case.reduction.craig_bampton not importable ({e}): the Craig-Bampton "
-                    "reduction is not in this tree yet, so CB vs full FE is not checked")
-else:
-    try:
-        import scipy.linalg as sla
-        nodes, el, K, M = cantilever(2, (20, 2, 2))
-        tip = np.where(nodes[:, 0] > L - 1e-9)[0]
-        root = np.where(nodes[:, 0] < 1e-9)[0]
-        master = Master("tip", np.array([L, H / 2, H / 2]), tip)
-        cb_rows = []
-        f_full = None
-        for f_cut in ([2000.0, 6000.0] if COARSE else [1000.0, 2000.0, 4000.0, 8000.0]):
-            rb, (Kf, Mf) = craig_bampton(K, M, nodes, [master], root, f_cut, full_matrices=True)
-            f_red = np.sqrt(np.abs(sla.eigvalsh(rb.K, rb.M))) / (2 * np.pi)
-            if f_full is None:
-                w2 = spla.eigsh(Kf.tocsc(), 8, Mf.tocsc(), sigma=0, which="LM", return_eigenvectors=False)
-                f_full = np.sort(np.sqrt(np.abs(w2)) / (2 * np.pi))
-            sel = f_full < f_cut / 2
-            dev = f_red[: len(f_full)][sel] / f_full[sel] - 1 if sel.any() else np.array([0.0])
-            cb_rows.append({"cutoff [Hz]": f_cut, "modes kept": rb.n_modes, "full-FE modes < cutoff/2": int(sel.sum()),
-                            "max deviation": f"{np.abs(dev).max():.3%}", "min deviation": f"{dev.min():+.3%}",
-                            "tolerance": f"{TOL_CB:.1%}", "pass": bool(np.abs(dev).max() < TOL_CB)})
-        show_table(cb_rows)
-        cb = {"status": "ok", "rows": cb_rows, "pass": all(r["pass"] for r in cb_rows)}
-    except Exception as e:  # the reduction exists but its interface differs from the one this cell was written for
-        cb["reason"] = f"craig_bampton present but this check failed to run: {type(e).__name__}: {e}"
-if cb["status"] != "ok":
-    print("CB vs full FE: NOT CHECKED —", cb["reason"])
+import scipy.linalg as sla
+
+from reduced_case.reduction import Master, craig_bampton
+
+nodes, el, K, M = cantilever(2, (20, 2, 2))
+tip = np.where(nodes[:, 0] > L - 1e-9)[0]
+root = np.where(nodes[:, 0] < 1e-9)[0]
+master = Master("tip", np.array([L, H / 2, H / 2]), tip)
+cb_rows = []
+f_full = None
+for f_cut in ([2000.0, 6000.0] if COARSE else [1000.0, 2000.0, 4000.0, 8000.0]):
+    rb, (Kf, Mf) = craig_bampton(K, M, nodes, [master], root, f_cut, full_matrices=True)
+    f_red = np.sqrt(np.abs(sla.eigvalsh(rb.K, rb.M))) / (2 * np.pi)
+    if f_full is None:
+        w2 = spla.eigsh(Kf.tocsc(), 8, Mf.tocsc(), sigma=0, which="LM", return_eigenvectors=False)
+        f_full = np.sort(np.sqrt(np.abs(w2)) / (2 * np.pi))
+    sel = f_full < f_cut / 2
+    dev = f_red[: len(f_full)][sel] / f_full[sel] - 1 if sel.any() else np.array([0.0])
+    cb_rows.append({"cutoff [Hz]": f_cut, "modes kept": rb.n_modes, "full-FE modes < cutoff/2": int(sel.sum()),
+                    "max deviation": f"{np.abs(dev).max():.3%}", "min deviation": f"{dev.min():+.3%}",
+                    "tolerance": f"{TOL_CB:.1%}", "pass": bool(np.abs(dev).max() < TOL_CB)})
+show_table(cb_rows)
+cb = {"rows": cb_rows, "pass": all(r["pass"] for r in cb_rows)}
 
 # %%
 write_result("check_fe_case", {"fe_rows": rows, "fe_pass": fe_pass, "craig_bampton": cb})
