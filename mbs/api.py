@@ -17,7 +17,7 @@ from .config import GearboxConfig, load
 from .results import Results, static_element_loads
 from .system import LinearSystem, assemble
 from .train import build_train
-from .units import ConfigError
+from gearbox_base.units import ConfigError
 from .solvers.modal import run_modal, state_matrix
 
 

@@ -20,7 +20,7 @@ import shutil
 from pathlib import Path
 
 from .kinematics import compound_kinematics
-from .units import ConfigError
+from gearbox_base.units import ConfigError
 
 BASE_B = 350e6
 PHASOR_CAP_B = 1024 * 2 ** 20

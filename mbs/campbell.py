@@ -21,7 +21,7 @@ from .campbell_plot import campbell_figure
 from .config import GearboxConfig
 from .kinematics import compound_kinematics
 from .sweep.grid import modal_grid
-from .units import ConfigError
+from gearbox_base.units import ConfigError
 
 ORDERS = ("f1", "2f1", "f2", "2f2", "3f2", "fH", "fp", "fs1", "fr1", "fs2", "fm", "fr2")
 

@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .frames import rot
+from gearbox_base.frames import rot
 from .results import coupling_forces, static_element_loads, static_response
 
 MOTIONS = ("translate_X", "translate_Y", "translate_Z", "rotate_X", "tilt_Y", "tilt_Z")

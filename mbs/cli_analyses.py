@@ -15,7 +15,7 @@ from .cli_io import fail as _fail
 from .cli_io import guard as _guard
 from .cli_io import staged_output as _staged_output
 from .config import load
-from .units import ConfigError
+from gearbox_base.units import ConfigError
 
 
 @app.command()
@@ -26,7 +26,7 @@ def run(config: Optional[Path] = CONFIG, out: Path = OUT,
     from . import api
     from .budget import check_disk, check_memory
     from .cli_parse import parse_choice
-    from .progress import status
+    from gearbox_base.progress import status
     with _guard():
         check_out(out)
         parse_choice(solver, "--solver", api.SOLVERS)
@@ -54,7 +54,7 @@ def modes(config: Optional[Path] = CONFIG, out: Path = OUT,
     overdamped roots listed apart)."""
     from . import api
     from .cli_parse import Spec, parse_count
-    from .progress import status
+    from gearbox_base.progress import status
     from .solvers.modal import run_modal
     from .solvers.exact import stability_report
     with _guard():

@@ -18,8 +18,8 @@ from pathlib import Path
 
 import typer
 
-from .atomic import remove_stale, staging_dir
-from .units import ConfigError
+from gearbox_base.atomic import remove_stale, staging_dir
+from gearbox_base.units import ConfigError
 
 #: exceptions whose message is a one-line statement about the input (exit 2)
 _INPUT_ERRORS: tuple = (ConfigError,)
@@ -175,11 +175,11 @@ _SHOWN: set = set()
 
 
 def print_warnings() -> None:
-    """Show :class:`~mbs.units.PlausibilityWarning` as one ``warning:`` line on stderr, each message once
+    """Show :class:`~gearbox_base.units.PlausibilityWarning` as one ``warning:`` line on stderr, each message once
     per command."""
     import warnings
 
-    from .units import PlausibilityWarning
+    from gearbox_base.units import PlausibilityWarning
     _SHOWN.clear()
     warnings.simplefilter("always", PlausibilityWarning)
     if getattr(warnings.showwarning, "gearbox", False):

@@ -16,7 +16,7 @@ from .cli_app import app
 from .cli_io import fail as _fail
 from .cli_io import guard as _guard
 from .cli_io import staged_output as _staged_output
-from .units import ConfigError
+from gearbox_base.units import ConfigError
 
 
 @app.command("montecarlo")

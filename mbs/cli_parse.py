@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .units import ConfigError, to_si
+from gearbox_base.units import ConfigError, to_si
 
 MAX_VALUES = 1000
 FORM = ", as start:stop:count or a comma list"
@@ -28,7 +28,7 @@ FORM = ", as start:stop:count or a comma list"
 class Spec:
     """How an option reads: physical kind, display unit and its SI factor, allowed range."""
     option: str
-    kind: str | None = None        # mbs.units kind for values written with a unit
+    kind: str | None = None        # gearbox_base.units kind for values written with a unit
     unit: str = ""                 # display unit of bare numbers (shown in messages)
     factor: float = 1.0            # SI value of one display unit
     lo: float | None = None        # allowed range in display units

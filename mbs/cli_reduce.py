@@ -16,7 +16,7 @@ from .budget import check_reduction_memory
 from .cli_app import OUT, app
 from .cli_io import check_out, guard
 from .cli_parse import Spec, parse_count, parse_quantity, parse_values
-from .units import ConfigError
+from gearbox_base.units import ConfigError
 
 MESH_SIZE = Spec("--mesh-size", "length", "m", 1.0, 0.0, None, lo_open=True)
 CUTOFF = Spec("--cutoff", "frequency", "Hz", 1.0, 0.0, 1e5, lo_open=True)

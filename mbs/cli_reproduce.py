@@ -16,7 +16,7 @@ import typer
 from .cli_app import app
 from .cli_io import fail as _fail
 from .cli_io import guard as _guard
-from .units import ConfigError
+from gearbox_base.units import ConfigError
 
 SOLVER_SETS = {"fourier": ("fourier",), "exact": ("exact",), "both": ("fourier", "exact")}
 

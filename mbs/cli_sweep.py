@@ -19,7 +19,7 @@ from .cli_app import app
 from .cli_io import check_out
 from .cli_io import fail as _fail
 from .cli_io import guard as _guard
-from .units import ConfigError
+from gearbox_base.units import ConfigError
 
 
 @app.command("sweep")

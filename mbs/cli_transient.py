@@ -13,7 +13,7 @@ from .cli_io import guard as _guard
 from .cli_io import staged_output as _staged_output
 from .cli_parse import Spec, parse_choice, parse_count, parse_quantity
 from .config import load
-from .units import ConfigError
+from gearbox_base.units import ConfigError
 
 PERIODS = typer.Option(None, "--periods", help="recorded window in differential mesh periods (default: [solver] n_mesh_periods)")
 SETTLE = typer.Option("auto", "--settle", help="settling time before recording in seconds (or e.g. '50 ms'), "
@@ -37,7 +37,7 @@ def _build(api, cfg):
 @contextmanager
 def _progress():
     """Progress on simulated time: phase, fraction, ETA (a bar on a terminal, plain lines in a log)."""
-    from .progress import Progress
+    from gearbox_base.progress import Progress
     with Progress("transient") as p:
         def update(t, t_end, phase):
             p.update(t, total=max(t_end, t), phase=phase, info=f"t = {1e3 * t:.1f} ms")
@@ -90,7 +90,7 @@ def transient(config: Optional[Path] = CONFIG, out: Path = OUT, periods: Optiona
                                                    help="exit 1 when the transient did not settle (results are still written)")):
     """Exudyn transient in the inertial frame -> results.nc, summary.json, PNGs (same schema as `run`)."""
     from . import api
-    from .progress import status
+    from gearbox_base.progress import status
     with _guard():
         check_out(out)
         cfg = load(config)
@@ -127,7 +127,7 @@ def compare(config: Optional[Path] = CONFIG, out: Path = OUT, periods: Optional[
     reference with rel_diff and a verdict), compare.md, overlay PNGs."""
     from . import api
     from .compare import run_compare, write_compare
-    from .progress import status
+    from gearbox_base.progress import status
     with _guard():
         check_out(out)
         parse_choice(against, "--against", tuple(AGAINST))

@@ -28,7 +28,7 @@ from gearbox_base.files import parse_toml, read_text_file
 from .config_sections import (SECTIONS, Bearings, Case, Coupling, Errors, Floating, LumpedStage, Masses, Material,
                               MeshSettings, Operating, Solver, Stage, encased_default)
 from .options import build, option, to_table
-from .units import ConfigError, to_si
+from gearbox_base.units import ConfigError, to_si
 
 #: Derived quantities that an ``[overrides]`` table may replace, with their kind.
 OVERRIDABLE = {

@@ -13,7 +13,7 @@ from reduced_case.seats import DEFAULT_C_RADIAL_NS_M, DEFAULT_K_RADIAL_N_M, DEFA
 
 from .bearings import THEORIES as BEARING_THEORIES
 from .options import option
-from .units import ConfigError
+from gearbox_base.units import ConfigError
 
 DEG = math.pi / 180.0
 

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .frames import J2, rot, rotate_histories
+from gearbox_base.frames import J2, rot, rotate_histories
 
 N_PHI = 8          # carrier-angle samples: exact for the harmonics 0..2 of an exact crossing law
 LAWS = ("exact", "paper")

@@ -20,7 +20,7 @@ from .config import GearboxConfig
 from .sweep.grid import modal_grid
 from .system import assemble
 from .train import build_train
-from .units import ConfigError
+from gearbox_base.units import ConfigError
 from .plot_style import colours, legend_outside, merged_marks
 
 EXCITATIONS = ("f1", "f2", "fH", "fp", "fr1", "fs2", "fm")

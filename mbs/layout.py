@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .units import ConfigError
+from gearbox_base.units import ConfigError
 
 
 @dataclass(frozen=True)

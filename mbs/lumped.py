@@ -17,7 +17,7 @@ import math
 import numpy as np
 
 from .config import LumpedStage
-from .frames import e_r, e_t
+from gearbox_base.frames import e_r, e_t
 from .gears import MeshStiffness
 from .model import Bearing, Body, GearMesh, GearTrain, Load, Support, TorsionSpring
 from .stage import mesh_phases, planet_angles, planet_ring_line, sun_planet_line

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 
-from mbs.units import ConfigError, finite_positive
+from gearbox_base.units import ConfigError, finite_positive
 
 __all__ = ["oil_viscosity", "iso_vg_nu100_cSt"]
 

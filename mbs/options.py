@@ -3,7 +3,7 @@
 A config section is a frozen dataclass whose fields carry an :func:`option`
 declaration: physical kind (for unit parsing), allowed range and a one-line
 doc with the unit.  :func:`build` turns a TOML table into such a dataclass,
-raising :class:`~mbs.units.ConfigError` with one line naming the dotted field
+raising :class:`~gearbox_base.units.ConfigError` with one line naming the dotted field
 for unknown keys, wrong types, wrong units, NaN or out-of-range values.
 """
 from __future__ import annotations
@@ -14,7 +14,7 @@ import typing
 import warnings
 from typing import Any
 
-from .units import SI_UNITS, ConfigError, PlausibilityWarning, to_si
+from gearbox_base.units import SI_UNITS, ConfigError, PlausibilityWarning, to_si
 
 
 def option(default, kind: str | None = None, lo: float | None = None, hi: float | None = None,
@@ -26,12 +26,12 @@ def option(default, kind: str | None = None, lo: float | None = None, hi: float 
     ----------
     default : value in SI (or a default_factory callable for nested sections; a dict declares a table of
         named values, e.g. one per gear, each converted and range-checked like a scalar of ``kind``)
-    kind : physical dimension for unit strings (see :data:`mbs.units.SI_UNITS`), None for non-physical
+    kind : physical dimension for unit strings (see :data:`gearbox_base.units.SI_UNITS`), None for non-physical
     lo, hi : allowed closed range (``lo_open`` makes the lower bound strict)
     choices : allowed values for string options
     integer : the value must be an integer
     plausible : (lo, hi, why) SI range of physically plausible values; outside it (but inside the allowed
-        range) the value is accepted with a :class:`~mbs.units.PlausibilityWarning`
+        range) the value is accepted with a :class:`~gearbox_base.units.PlausibilityWarning`
     """
     meta = dict(kind=kind, lo=lo, hi=hi, doc=doc, lo_open=lo_open, choices=choices, integer=integer,
                 plausible=plausible)

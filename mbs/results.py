@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .atomic import atomic_output, atomic_write_text
+from gearbox_base.atomic import atomic_output, atomic_write_text
 from .metrics import DIRECTIONS, force_record, rms_dynamic, rms_resultant
 from .response import Response
 from .spectra import bearing_rms_by_group

@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from .frames import e_r, e_t
+from gearbox_base.frames import e_r, e_t
 
 
 def planet_angles(n_planets: int) -> list[float]:

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .coupling import Coupling, rigid_transport_rows
-from .frames import J2, rot
+from gearbox_base.frames import J2, rot
 from .lines import Lines
 from .model import GearTrain
 

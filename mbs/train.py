@@ -26,7 +26,7 @@ import numpy as np
 from . import gears as G
 from .bearings import JournalBearingGeometry, bearing_coefficients, oil_viscosity
 from .config import GearboxConfig
-from .frames import e_r, e_t
+from gearbox_base.frames import e_r, e_t
 from .kinematics import Kinematics, compound_kinematics
 from .layout import Stations, derive_stations
 from .lumped import build_lumped_stage
@@ -34,7 +34,7 @@ from .model import Bearing, Body, GearMesh, GearTrain, Load, Support, TorsionSpr
 from .stage import mesh_phases, planet_angles, planet_ring_line, sun_planet_line
 from .train_rules import (Recorder, annulus, gamma_ring_sun, iso1328_profile_form, iso1328_total_pitch,
                           shaft_diameter, vogelpohl_clearance)
-from .units import ConfigError
+from gearbox_base.units import ConfigError
 
 ECCENTRICITY_RULE = "F_r/2, F_r = 0.8·F_p (ISO 1328-1/-2, grade Q)"
 

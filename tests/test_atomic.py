@@ -9,7 +9,7 @@ from pathlib import Path
 
 from typer.testing import CliRunner
 
-from mbs.atomic import atomic_output, atomic_write_text, owner_tag, remove_stale, staging_dir
+from gearbox_base.atomic import atomic_output, atomic_write_text, owner_tag, remove_stale, staging_dir
 from mbs.cli import app
 
 ROOT = Path(__file__).resolve().parents[1]

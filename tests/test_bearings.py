@@ -17,7 +17,7 @@ from mbs.bearings import (
     dimensionless_coefficients,
     oil_viscosity,
 )
-from mbs.units import ConfigError
+from gearbox_base.units import ConfigError
 
 
 def rot(a):

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from mbs.cli_parse import ISOLATOR_COUNTS, ISOLATOR_STIFFNESS, SPEEDS, Spec, parse_quantity, parse_values
-from mbs.units import ConfigError
+from gearbox_base.units import ConfigError
 
 
 def test_ranges_and_lists():

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from mbs.config import loads
-from mbs.frames import e_r, e_t
+from gearbox_base.frames import e_r, e_t
 from mbs.train import build_train
 from mbs.train_rules import iso1328_tolerances
-from mbs.units import ConfigError
+from gearbox_base.units import ConfigError
 
 FAST = '[case]\nmodel = "rigid"\n[bearings]\ntheory = "short"\n'
 

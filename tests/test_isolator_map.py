@@ -29,7 +29,7 @@ def test_shell_mode_rises_with_isolator_stiffness():
 
 
 def test_counts_validated():
-    from mbs.units import ConfigError
+    from gearbox_base.units import ConfigError
     with pytest.raises(ConfigError, match="integers in \\[3, 18\\]"):
         run_isolator_map(loads(CFG), "n_isolators", [2, 5], case_factory=lumped_twin_layer_case)
 

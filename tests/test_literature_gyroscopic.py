@@ -85,7 +85,7 @@ import pytest
 import scipy.linalg as sla
 
 from mbs.config import LumpedStage
-from mbs.frames import rot
+from gearbox_base.frames import rot
 from mbs.lumped import build_lumped_stage
 from mbs.model import Bearing, Body, GearTrain, Support
 from mbs.solvers.modal import run_modal

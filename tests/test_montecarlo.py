@@ -21,7 +21,7 @@ from mbs.montecarlo.tables import build_tables
 from mbs.montecarlo.variables import draw, sample_table, variables
 from mbs.results import Results
 from mbs.sweep.executors import SerialExecutor
-from mbs.units import ConfigError
+from gearbox_base.units import ConfigError
 
 STUDY = """
 [montecarlo]

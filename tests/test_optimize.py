@@ -23,7 +23,7 @@ from mbs.design.report import to_toml
 from mbs.design.study import Resonance, loads_study
 from mbs.sweep.executors import SerialExecutor
 from mbs.sweep.store import ResultStore
-from mbs.units import ConfigError
+from gearbox_base.units import ConfigError
 
 pytest.importorskip("pymoo")
 ROOT = Path(__file__).resolve().parents[1]

@@ -6,7 +6,7 @@ import re
 import pytest
 from typer.testing import CliRunner
 
-from mbs import progress
+from gearbox_base import progress
 from mbs.cli import app
 from test_transient import lumped_toml
 

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from mbs.atomic import owner_tag
+from gearbox_base.atomic import owner_tag
 from mbs.sweep import ResultStore, SerialExecutor, generate_cases, loads_spec, run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -4,7 +4,7 @@ from pathlib import Path
 import pytest
 
 from mbs.sweep import generate_cases, load_spec, loads_spec
-from mbs.units import ConfigError
+from gearbox_base.units import ConfigError
 
 ROOT = Path(__file__).resolve().parents[1]
 FAST = """

@@ -7,7 +7,7 @@ from typing import Sequence
 import numpy as np
 
 from gearbox_base.frames import rot
-from mbs.units import ConfigError
+from gearbox_base.units import ConfigError
 
 from .finite import finite_bearing
 from .geometry import BearingCoefficients, DimensionlessCoefficients, JournalBearingGeometry, positive
@@ -138,7 +138,7 @@ def bearing_coefficients(
 
     Raises
     ------
-    mbs.units.ConfigError
+    gearbox_base.units.ConfigError
         Bad argument (non-finite, zero load or speed, non-positive viscosity,
         unknown theory) or a load beyond the film capacity (eps > 0.99).
     """

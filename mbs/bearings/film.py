@@ -18,7 +18,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
-from mbs.units import ConfigError
+from gearbox_base.units import ConfigError
 
 
 class ReynoldsFilm:

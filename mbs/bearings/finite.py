@@ -27,7 +27,7 @@ import numpy as np
 from scipy.optimize import brentq, root
 
 from gearbox_base.frames import rot
-from mbs.units import ConfigError
+from gearbox_base.units import ConfigError
 
 from .film import ReynoldsFilm
 from .geometry import MAX_ECCENTRICITY, MIN_ECCENTRICITY, DimensionlessCoefficients

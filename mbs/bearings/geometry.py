@@ -6,7 +6,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from mbs.units import ConfigError, finite_positive
+from gearbox_base.units import ConfigError, finite_positive
 
 #: eccentricity ratio above which the load is rejected as beyond film capacity
 MAX_ECCENTRICITY = 0.99

@@ -10,7 +10,7 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
-from mbs.units import ConfigError
+from gearbox_base.units import ConfigError
 
 from .geometry import MAX_ECCENTRICITY, DimensionlessCoefficients
 

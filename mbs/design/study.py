@@ -57,7 +57,7 @@ from pathlib import Path
 from gearbox_base.files import parse_toml, read_text_file
 
 from ..options import integer_at_least, known_tables, settings_table
-from ..units import ConfigError, to_si
+from gearbox_base.units import ConfigError, to_si
 from ..campbell import ORDERS
 from ..config import Case, from_dict
 from ..sweep.spec import _base_table

@@ -53,7 +53,7 @@ import numpy as np
 from gearbox_base.files import parse_toml, read_text_file
 
 from ..options import integer_at_least, known_tables, settings_table
-from ..units import ConfigError, to_si
+from gearbox_base.units import ConfigError, to_si
 from ..config import from_dict, member_names
 from ..sweep.spec import _base_table
 

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..units import ConfigError
+from gearbox_base.units import ConfigError
 from .study import MonteCarloStudy
 from ..config import from_dict, member_names
 from ..sweep.cases import resolved_config

@@ -20,7 +20,7 @@ from .figures import study_figures
 from .plan import QUICK_STIFFNESS, STIFFNESS_N_PER_UM, run_studies, studies
 from .answer import answer
 from .report import claim_rows, physics_row, sensitivity
-from ..atomic import atomic_output
+from gearbox_base.atomic import atomic_output
 from .physics import isolator_roots
 
 PHYSICS_DAMPING = (0.0, 6.6e3, 6.6e4, 6.6e5)

@@ -2,7 +2,7 @@
 
 The pieces are separate and small (OpenMDAO style: describe → generate → run → record):
 
-* :mod:`.spec`       the sweep description (TOML), validated with one-line :class:`~mbs.units.ConfigError`;
+* :mod:`.spec`       the sweep description (TOML), validated with one-line :class:`~gearbox_base.units.ConfigError`;
 * :mod:`.cases`      case generation: every case a fully resolved, validated config dict and its hash;
 * :mod:`.executors`  where cases run: :class:`SerialExecutor`, :class:`DaskExecutor` (LocalCluster or
                      an existing scheduler);

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..units import ConfigError
+from gearbox_base.units import ConfigError
 from .spec import SweepSpec, get_path, set_path
 from ..config import from_dict
 

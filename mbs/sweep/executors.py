@@ -16,7 +16,7 @@ from abc import ABC, abstractmethod
 from contextlib import contextmanager
 from typing import Callable, Iterable, Iterator
 
-from ..units import ConfigError
+from gearbox_base.units import ConfigError
 from .threads import single_thread, worker_environ
 
 

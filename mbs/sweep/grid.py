@@ -10,7 +10,7 @@ from typing import Callable, Iterable
 
 import numpy as np
 
-from ..progress import track
+from gearbox_base.progress import track
 from ..solvers.modal import run_modal
 
 

@@ -12,7 +12,7 @@ from .executors import Executor, make_executor
 from .spec import SweepSpec
 from .store import ResultStore
 from .worker import failure_record, run_case, warm_up
-from ..progress import status
+from gearbox_base.progress import status
 
 
 @dataclass
@@ -57,7 +57,7 @@ class _Bar:
         self.prog = None
         self.failed, self.done, self.total = 0, 0, total
         if enabled and total:
-            from ..progress import Progress
+            from gearbox_base.progress import Progress
             self.prog = Progress(f"sweep {description}", total).__enter__()
             self.prog.update(0, info=f"0/{total}, failed 0")
 

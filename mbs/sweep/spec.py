@@ -30,7 +30,7 @@ points set several fields at once.  ``product`` takes every combination of the f
 
 Field names are checked against the config schema by building the config with each
 parameter's first value; every generated case is built and validated again
-(:mod:`.cases`).  Errors are one-line :class:`~mbs.units.ConfigError` naming the field.
+(:mod:`.cases`).  Errors are one-line :class:`~gearbox_base.units.ConfigError` naming the field.
 """
 from __future__ import annotations
 
@@ -49,7 +49,7 @@ from gearbox_base.files import parse_toml, read_text_file
 
 from ..api import SOLVERS
 from ..options import known_tables, settings_table
-from ..units import ConfigError, to_si
+from gearbox_base.units import ConfigError, to_si
 from ..config import OVERRIDABLE, _merge, default_toml_text, from_dict, read_toml
 from ..config_sections import SECTIONS, LumpedStage
 
@@ -67,7 +67,7 @@ class Parameter:
     path: str
     values: tuple
     scale: str = "list"          # list | linear | log | random
-    kind: str | None = None      # physical dimension of the field (mbs.units.SI_UNITS key)
+    kind: str | None = None      # physical dimension of the field (gearbox_base.units.SI_UNITS key)
 
 
 @dataclass(frozen=True)

@@ -26,10 +26,10 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
-from ..atomic import atomic_output, atomic_write_text, owner_alive, owner_tag, remove_stale
+from gearbox_base.atomic import atomic_output, atomic_write_text, owner_alive, owner_tag, remove_stale
 from ..metrics import DIRECTIONS, FORCE_METRICS, STAGE_METRICS, STAGES
 from ..spectra import GROUPS
-from ..units import SI_UNITS
+from gearbox_base.units import SI_UNITS
 
 
 def jsonable(x):

@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from ...frames import rot
+from gearbox_base.frames import rot
 from ...system import LinearSystem
 from .layout import CoordLayout, Element, elements, layout
 from .model import InertialModel
