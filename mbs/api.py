@@ -11,14 +11,13 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import scipy.linalg as sla
 
 from .config import GearboxConfig, load
 from .results import Results, static_element_loads
 from .system import LinearSystem, assemble
 from .train import build_train
 from gearbox_base.units import ConfigError
-from .solvers.modal import run_modal, state_matrix
+from .solvers.modal import growing_roots, run_modal
 
 
 def load_config(path=None) -> GearboxConfig:
@@ -105,8 +104,7 @@ class UnstableSystem(ValueError):
 
 def check_stability(system: LinearSystem) -> None:
     """Raise :class:`UnstableSystem` naming the mode if any LTI eigenvalue has a positive real part."""
-    lam = sla.eigvals(state_matrix(system.M, system.D, system.K))   # no vectors: ~3x cheaper
-    if not np.any(lam.real > 1e-9 * np.maximum(1.0, np.abs(lam))):
+    if not growing_roots(system.M, system.D, system.K)[0].size:
         return
     bad = run_modal(system).unstable   # name the growing mode(s)
     if bad:

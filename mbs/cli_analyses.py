@@ -75,18 +75,28 @@ def modes(config: Optional[Path] = CONFIG, out: Path = OUT,
     typer.echo(_modes_text(md, count))
     for u in md.unstable:
         typer.echo(f"UNSTABLE mode {u['mode']}: Re λ = {u['eigenvalue_real_1_s']:.3g} 1/s at "
-                   f"{u['frequency_Hz']:.2f} Hz ({', '.join(u['dominant_dofs'])})", err=True)
+                   f"{u['frequency_Hz']:.2f} Hz ({', '.join(u['dominant_dofs'])}); growth means Re λ > "
+                   f"{md.growth_tolerance_1_s:.3g} 1/s", err=True)
     st = data["stability"]
     if st:
         typer.echo(f"stability: LTI max Re λ = {st['lti_max_real_1_s']:.3g} 1/s; Floquet max |μ| "
-                   + ", ".join(f"{k} {v:.4f}" for k, v in st["floquet_max_abs"].items() if v is not None))
+                   + ", ".join(f"{k} {v:.4f}" for k, v in st["floquet_max_abs"].items() if v is not None)
+                   + f" ({'stable' if st['stable'] else 'UNSTABLE'}; {st['tolerance_rule']})")
     typer.echo(f"wrote {out}/modes.json")
 
 
 def _modes_text(md, count: int) -> str:
     """Natural frequencies of the oscillatory modes, then the overdamped roots apart (decay rates)."""
     osc, od = md.oscillatory, md.overdamped
-    lines = [f"natural frequencies: {len(osc)} oscillatory modes (mode numbers as in modes.json)"]
+    lines = []
+    if md.n_rigid:
+        rb = md.rigid_body_modes()
+        lines.append(f"rigid-body modes: {md.n_rigid} (zero roots |λ| ≤ {rb['zero_tolerance_1_s']:.2g}"
+                     " 1/s and a null space of K; neither oscillatory nor unstable)")
+        for m in rb["modes"]:
+            lines.append(f"{m['mode']:4d}        0 Hz    moves {', '.join(m['moves'][:6])}"
+                         + (f" and {len(m['moves']) - 6} more" if len(m["moves"]) > 6 else ""))
+    lines.append(f"natural frequencies: {len(osc)} oscillatory modes (mode numbers as in modes.json)")
     for k in osc[:count]:
         lines.append(f"{k + 1:4d} {md.natural_frequencies_Hz[k]:12.3f} Hz  ζ={md.damping_ratios[k]:.4f}  "
                      f"{', '.join(md.dominant_dofs(k))}")

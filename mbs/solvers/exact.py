@@ -28,7 +28,7 @@ from ..system import LinearSystem
 from .fourier import time_grid
 from .harmonic import solve_harmonic_balance
 from .line_solver import LineSolver
-from .modal import modes_of, state_matrix
+from .modal import STABILITY_TOL, modes_of, rigid_body_basis, state_matrix
 
 
 class NotConverged(RuntimeError):
@@ -149,26 +149,27 @@ def run_periodic(system: LinearSystem, t: np.ndarray | None = None, n_periods: i
 
 # ---------------------------------------------------------------------------------------------
 # stability
-def floquet_multipliers(system: LinearSystem, family: str, n_steps: int = 64) -> np.ndarray:
-    """Floquet multipliers of one periodic family with the others at their mean.
+def floquet_multipliers(system: LinearSystem, family: str, n_steps: int = 64) -> tuple[np.ndarray, float]:
+    """Floquet multipliers of one periodic family with the others at their mean, and its period T [s].
 
     ``family``: ``"differential_mesh"`` (period 1/f1), ``"encased_mesh"`` (1/f2) or
     ``"carrier_bearings"`` (1/fH).  The incommensurate families cannot share one period, so each
     is checked on its own (the usual practice for multi-mesh gear trains).  The monodromy matrix is
     the product of exp(A(t_k)·h) over ``n_steps`` sub-intervals (midpoint rule in the parametric
-    terms; exact for the stiff, heavily damped film modes).
+    terms; exact for the stiff, heavily damped film modes).  The rigid-body zeros of the system
+    (2 per null vector of K) are μ = 1 exactly and are left out: the multipliers nearest 1.
     """
     stage = {"differential_mesh": "differential", "encased_mesh": "encased"}.get(family)
     if family == "carrier_bearings":
         pm = PeriodicModel.of(system, meshes=False)
         if not len(pm.bearing_freqs):
-            return np.ones(0)
+            return np.ones(0), 0.0
         T = 1.0 / pm.bearing_freqs.min()
     elif stage is not None:
         pm = PeriodicModel.of(system, bearings=False)
         keep = [j for j, m in enumerate(system.meshes) if m.stage == stage]
         if not keep:
-            return np.ones(0)
+            return np.ones(0), 0.0
         for j in range(len(pm.dk)):
             if j not in keep:
                 pm._dk_a[j] = 0
@@ -180,20 +181,38 @@ def floquet_multipliers(system: LinearSystem, family: str, n_steps: int = 64) ->
     for k in range(n_steps):
         K, D = pm.stiffness_at((k + 0.5) * h)
         Phi = sla.expm(state_matrix(system.M, D, K) * h) @ Phi
-    return np.linalg.eigvals(Phi)
+    mu = np.linalg.eigvals(Phi)
+    n_zero = 2 * rigid_body_basis(system.M, system.K).shape[1]
+    if n_zero:
+        mu = mu[np.argsort(np.abs(mu - 1.0))[n_zero:]]
+    return mu, T
 
 
 def stability_report(system: LinearSystem) -> dict:
-    """LTI eigenvalues of the paper's model and of the exact-mean model, and Floquet multipliers."""
+    """LTI eigenvalues of the paper's model and of the exact-mean model, and Floquet multipliers.
+
+    The verdict's tolerance is tied to the eigenvalue scale: growth is Re λ > STABILITY_TOL·max|λ|
+    (``growth_tolerance_1_s``), and a multiplier grows when |μ| > exp(that·T) for its family's
+    period T; rigid-body modes (zero roots, μ = 1) are counted apart, never as growth."""
     lti = modes_of(system.M, system.D, system.K, system.dof_names)
     pm = PeriodicModel.of(system)
     mean = modes_of(system.M, pm.Dbar, pm.Kbar, system.dof_names)
-    out = {"lti_max_real_1_s": float(lti.eigenvalues.real.max()),
-           "exact_mean_max_real_1_s": float(mean.eigenvalues.real.max()),
-           "lti_unstable": lti.unstable, "exact_mean_unstable": mean.unstable, "floquet_max_abs": {}}
+    tol = max(lti.growth_tolerance_1_s, mean.growth_tolerance_1_s)
+    out = {"lti_max_real_1_s": _max_real(lti), "exact_mean_max_real_1_s": _max_real(mean),
+           "growth_tolerance_1_s": tol, "rigid_body_modes": lti.n_rigid,
+           "lti_unstable": lti.unstable, "exact_mean_unstable": mean.unstable,
+           "floquet_max_abs": {}, "floquet_limit": {}}
     for fam in ("differential_mesh", "encased_mesh", "carrier_bearings"):
-        mu = floquet_multipliers(system, fam)
+        mu, T = floquet_multipliers(system, fam)
         out["floquet_max_abs"][fam] = float(np.abs(mu).max()) if mu.size else None
+        out["floquet_limit"][fam] = math.exp(tol * T) if mu.size else None
     out["stable"] = (not lti.unstable and not mean.unstable and
-                     all(v is None or v < 1.0 for v in out["floquet_max_abs"].values()))
+                     all(v is None or v <= out["floquet_limit"][f] for f, v in out["floquet_max_abs"].items()))
+    out["tolerance_rule"] = (f"growth: Re λ > {STABILITY_TOL:g}·max|λ| = {tol:.3g} 1/s; a multiplier "
+                             f"|μ| > exp({tol:.3g}·T); rigid-body zeros (μ = 1) excluded")
     return out
+
+
+def _max_real(md) -> float:
+    """The largest Re λ of the non-rigid modes [1/s]."""
+    return float(md.eigenvalues.real[md.n_rigid:].max(initial=-np.inf))
