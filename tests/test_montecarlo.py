@@ -13,7 +13,7 @@ from typer.testing import CliRunner
 from mbs.cli import app
 from mbs.config import from_dict
 from mbs.montecarlo import loads_study
-from mbs.montecarlo.evaluate import evaluate
+from mbs.montecarlo.evaluate import ACCURACY, evaluate
 from mbs.montecarlo.responses import build_at_loads, histories, solve
 from mbs.montecarlo.runner import prepare, unit_responses
 from mbs.montecarlo.stats import quantile_ci
@@ -166,16 +166,38 @@ def test_command_writes_samples_and_statistics(model, tmp_path):
     # the same stream (seed 3, chunks of 250) as drawn here, evaluated on the same tables
     parts = [draw(prep["variables"], 3, c, n) for c, n in ((0, 250), (1, 150))]
     assert np.array_equal(ds["inputs"].values, np.vstack([p[0] for p in parts]))
-    expect = evaluate(tables["single"], np.vstack([p[1] for p in parts]))
-    assert np.allclose(ds["B_encased"].values, expect["B.encased"], rtol=1e-12)
-    assert np.allclose(ds["rms_dynamic"].values, expect["rms_dynamic"], rtol=1e-12)
-    assert np.all(ds["B_encased"].values >= 1)
+    # against the double evaluation, within the stated single-precision accuracy (float32 products are
+    # not bit-equal across machines or sample splits, so no bit-equality is asserted)
+    expect = evaluate(tables["double"], np.vstack([p[1] for p in parts]))
+    acc = ACCURACY["single"]
+    assert np.abs(ds["B_encased"].values - expect["B.encased"]).max() <= acc["lsc_abs"]
+    assert np.allclose(ds["rms_dynamic"].values, expect["rms_dynamic"], rtol=acc["rms_rel"], atol=0)
+    assert np.abs(ds["B_encased"].values - 1).min() > 100 * acc["lsc_abs"]     # B − 1 is resolved by that accuracy
     s = json.loads((tmp_path / "mc" / "summary.json").read_text())
+    assert s["accuracy"] == acc
     q = s["outputs"]["B.differential"]["quantiles"]["95"]
     assert q["ci_low"] <= q["value"] <= q["ci_high"] and s["samples"] == 400
-    assert q["value"] == pytest.approx(np.quantile(expect["B.differential"], 0.95), rel=1e-12)
+    assert q["value"] == pytest.approx(np.quantile(expect["B.differential"], 0.95), abs=acc["lsc_abs"])
     assert s["convergence_95"]["B.encased"]["n"][-1] == 400
     assert {"hist_lsc_B.png", "convergence_q95.png"} <= {p.name for p in (tmp_path / "mc").iterdir()}
+
+
+def test_single_precision_meets_its_stated_accuracy(model):
+    """float32 against float64 on the same 2000 samples, evaluated whole and in odd-sized pieces (another
+    split of the products): every output within ``ACCURACY["single"]``, and the two splits agree to it."""
+    st, prep, units, tables = model
+    _, C = draw(prep["variables"], 7, 0, 2000)
+    ref = evaluate(tables["double"], C)
+    whole = evaluate(tables["single"], C)
+    pieces = [evaluate(tables["single"], C[i:i + 137]) for i in range(0, len(C), 137)]
+    acc = ACCURACY["single"]
+    for got in (whole, {k: np.concatenate([p[k] for p in pieces]) for k in whole}):
+        for k in ref:
+            if k.startswith(("lsc.", "B.")):
+                assert np.abs(got[k] - ref[k]).max() <= acc["lsc_abs"], k
+        assert (np.abs(got["peak"] - ref["peak"]) / ref["peak"]).max() <= acc["peak_rel"]
+        assert np.allclose(got["rms_dynamic"], ref["rms_dynamic"], rtol=acc["rms_rel"], atol=0)
+    assert np.abs(whole["B.encased"] - ref["B.encased"]).max() > 0          # float32 is exercised, not bypassed
 
 
 def _write(tmp_path, text):

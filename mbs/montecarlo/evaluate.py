@@ -12,7 +12,9 @@ Given superposition coefficients ``C`` (n, U1) (first column 1), every output eq
 
 The time histories are formed block by block (``C·H`` for a few thousand columns, 256 samples at a
 time) and reduced at once, so no history of a sample is ever stored.  ``precision = "single"``
-forms them in float32 (relative round-off ~1e-7 of the force; the RMS are always double).
+forms them in float32; the RMS are always double.  Its stated accuracy (``ACCURACY``, asserted by
+``tests/test_montecarlo.py`` against the double evaluation of the same samples) covers any machine and
+any split of the samples into products, since float32 products are not bit-equal across either.
 """
 from __future__ import annotations
 
@@ -21,6 +23,11 @@ import numpy as np
 from .tables import DTYPES, Tables
 
 ROWS = 256     # samples per product
+
+# how far an output may sit from its float64 evaluation: LSC and B absolute (8 float32 ulps at 1;
+# measured 4.2e-7 on 2000 samples of the test study), peaks relative (measured 6.3e-7), RMS exact
+ACCURACY = {"single": {"lsc_abs": 1e-6, "peak_rel": 2e-6, "rms_rel": 1e-12},
+            "double": {"lsc_abs": 1e-12, "peak_rel": 1e-12, "rms_rel": 1e-12}}
 
 
 def _lsc(group, C: np.ndarray) -> np.ndarray:

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from . import stats
+from .evaluate import ACCURACY
 from .runner import MonteCarloResult
 from .. import __version__
 
@@ -40,7 +41,7 @@ def summary(res: MonteCarloResult) -> dict:
     s = series(res)
     headline = [k for k in s if k.startswith("B.")] + [k for k in ("rms_dynamic.foundation", "peak.foundation") if k in s]
     return {"title": res.study.title, "samples": res.n, "seed": res.seed, "solver": res.study.solver,
-            "precision": res.study.precision, "window_s": res.meta["window_s"], "unit_responses": res.meta["n_units"],
+            "precision": res.study.precision, "accuracy": ACCURACY[res.study.precision], "window_s": res.meta["window_s"], "unit_responses": res.meta["n_units"],
             "executor": res.meta["executor"], "timings_s": res.timings,
             "samples_per_second": res.n / max(res.timings.get("samples_s", 0.0), 1e-9),
             "confidence": stats.CONFIDENCE,
