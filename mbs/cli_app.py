@@ -32,6 +32,8 @@ def _threads(threads: int = typer.Option(1, "--threads", envvar="GEARBOX_THREADS
 
 CONFIG = typer.Argument(None, help="gearbox TOML (default: the paper's gearbox, embedded)", show_default=False)
 OUT = typer.Option(Path("out"), "--out", "-o", help="output directory")
+DASHBOARD = typer.Option(False, "--dashboard", help="serve dask's dashboard of the LocalCluster on a free loopback "
+                         "port, printed at the start (needs bokeh); none by default")
 
 
 def summary_text(s: dict) -> str:

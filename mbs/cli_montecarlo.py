@@ -12,7 +12,7 @@ from typing import Optional
 
 import typer
 
-from .cli_app import app
+from .cli_app import DASHBOARD, app
 from .cli_io import fail as _fail
 from .cli_io import guard as _guard
 from .cli_io import staged_output as _staged_output
@@ -27,6 +27,7 @@ def montecarlo(study: Path = typer.Argument(..., help="Monte-Carlo study TOML (s
                scheduler: Optional[str] = typer.Option(None, "--scheduler", help="address of an existing dask scheduler, "
                                                        "tcp://HOST:PORT"),
                serial: bool = typer.Option(False, "--serial", help="run here, one job after the other (no dask)"),
+               dashboard: bool = DASHBOARD,
                workers: Optional[int] = typer.Option(None, "--workers", help="LocalCluster workers (default: one per core)"),
                figures: bool = typer.Option(True, help="write histograms and the convergence plot")):
     """Manufacturing errors by ISO 1328 tolerances -> distributions of LSC, bearing and foundation forces
@@ -44,7 +45,7 @@ def montecarlo(study: Path = typer.Argument(..., help="Monte-Carlo study TOML (s
         check_options(serial=serial, scheduler=scheduler, n_workers=workers)
         if not any(v.units for v in variables(st)):
             raise ConfigError("errors: every distribution is zero; nothing to sample")
-        executor = make_executor(serial=serial, scheduler=scheduler, n_workers=workers)
+        executor = make_executor(serial=serial, scheduler=scheduler, n_workers=workers, dashboard=dashboard)
         try:
             typer.echo(f"Monte Carlo on {executor.describe()} -> {out}", err=True)
             res = run_montecarlo(st, executor, samples=samples, seed=seed, progress=True)

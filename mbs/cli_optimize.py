@@ -13,7 +13,7 @@ from typing import Optional
 
 import typer
 
-from .cli_app import app
+from .cli_app import DASHBOARD, app
 from .cli_io import fail as _fail
 from .cli_io import guard as _guard
 from .cli_io import staged_output as _staged_output
@@ -35,6 +35,7 @@ def optimize(study: Path = typer.Argument(..., help="isolator-design study TOML 
              scheduler: Optional[str] = typer.Option(None, "--scheduler", help="address of an existing dask scheduler, "
                                                      "tcp://HOST:PORT"),
              serial: bool = typer.Option(False, "--serial", help="evaluate here, one design after the other (no dask)"),
+             dashboard: bool = DASHBOARD,
              workers: Optional[int] = typer.Option(None, "--workers", help="LocalCluster workers (default: one per core)")):
     """Mixed-integer multi-objective isolator design (count, stiffness, damping, seat layout; pymoo) on the
     sweep executor and store -> pareto.json, pareto.png, history.png, report.md, designs/<name>/ (gearbox run)."""
@@ -49,7 +50,7 @@ def optimize(study: Path = typer.Argument(..., help="isolator-design study TOML 
         check_options(serial=serial, scheduler=scheduler, n_workers=workers)
         if out.exists() and not out.is_dir():
             raise ConfigError(f"--out: {str(out)!r} is a file")
-        executor = make_executor(serial=serial, scheduler=scheduler, n_workers=workers)
+        executor = make_executor(serial=serial, scheduler=scheduler, n_workers=workers, dashboard=dashboard)
         try:
             typer.echo(f"optimising on {executor.describe()} -> {out} "
                        f"({len(ResultStore(out).keys())} design(s) already in the store)", err=True)

@@ -13,7 +13,7 @@ from typing import Optional
 
 import typer
 
-from .cli_app import app
+from .cli_app import DASHBOARD, app
 from .cli_io import fail as _fail
 from .cli_io import guard as _guard
 from gearbox_base.units import ConfigError
@@ -28,6 +28,7 @@ def reproduce(out: Path = typer.Option(Path("out/reproduction"), "--out", "-o", 
               sensitivity: bool = typer.Option(True, help="also run the sensitivity variants (damping, inner-shell "
                                                           "mass, support references, errors off, isolator rows)"),
               serial: bool = typer.Option(False, "--serial", help="run the cases here one after the other (no dask)"),
+              dashboard: bool = DASHBOARD,
               scheduler: Optional[str] = typer.Option(None, "--scheduler", help="address of a dask scheduler")):
     """The paper's claims against ours -> reproduction.json, reproduction.md and figures, each claim with a verdict
     (reproduced / partly / not reproduced) and its measured cause."""
@@ -39,7 +40,7 @@ def reproduce(out: Path = typer.Option(Path("out/reproduction"), "--out", "-o", 
             raise ConfigError(f"--solver: {solver!r}; choose fourier, exact or both")
         out = check_out(out)
         check_options(serial=serial, scheduler=scheduler)
-        ex = make_executor(serial=serial, scheduler=scheduler)
+        ex = make_executor(serial=serial, scheduler=scheduler, dashboard=dashboard)
         try:
             rep = run_reproduction(out, SOLVER_SETS[solver], quick=quick, sensitivity_studies=sensitivity,
                                    executor=ex, progress=True, log=lambda m: typer.echo(m, err=True))

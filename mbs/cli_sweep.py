@@ -15,7 +15,7 @@ from typing import Optional
 
 import typer
 
-from .cli_app import app
+from .cli_app import DASHBOARD, app
 from .cli_io import check_out
 from .cli_io import fail as _fail
 from .cli_io import guard as _guard
@@ -28,6 +28,7 @@ def sweep(target: Path = typer.Argument(..., help="sweep TOML (with --status: a 
           out: Optional[Path] = typer.Option(None, "--out", "-o", help="results store directory (default: out/<sweep file name>)"),
           scheduler: Optional[str] = typer.Option(None, "--scheduler", help="address of an existing dask scheduler, tcp://HOST:PORT"),
           serial: bool = typer.Option(False, "--serial", help="run the cases here one after the other (no dask)"),
+          dashboard: bool = DASHBOARD,
           workers: Optional[int] = typer.Option(None, "--workers", help="LocalCluster workers (default: one per core)"),
           status: bool = typer.Option(False, "--status", help="show done / failed / pending cases and exit"),
           retry_failed: bool = typer.Option(False, "--retry-failed", help="recompute cases recorded as failed"),
@@ -56,7 +57,7 @@ def sweep(target: Path = typer.Argument(..., help="sweep TOML (with --status: a 
             typer.echo(f"another sweep is running on {out} ({', '.join(sorted(set(others.values())))}, computing "
                        f"{len(others)} case(s)): this one computes only the cases nobody has claimed, each once",
                        err=True)
-        executor = make_executor(serial=serial, scheduler=scheduler, n_workers=workers) if todo else None
+        executor = make_executor(serial=serial, scheduler=scheduler, n_workers=workers, dashboard=dashboard) if todo else None
         try:
             typer.echo(f"{len(todo)} case(s) to compute" + (f" on {executor.describe()}" if executor else "") + f" -> {out}",
                        err=True)

@@ -1,7 +1,17 @@
+import atexit
 import functools
+import os
+import shutil
+import tempfile
 
 import pytest
 from threadpoolctl import threadpool_limits
+
+# A private reduced-case cache for this run (subprocesses inherit it): two suites on one machine never
+# share or race on the user's cache; a test that is about the cache sets its own.
+_CACHE = tempfile.mkdtemp(prefix="gearbox-test-cache-")
+os.environ["MARINE_GEARBOX_CACHE"] = _CACHE
+atexit.register(shutil.rmtree, _CACHE, ignore_errors=True)
 
 # A few-hundred-DOF dense algebra is fastest on one BLAS thread, and CI shares 2 cores.
 threadpool_limits(1)

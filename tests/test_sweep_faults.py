@@ -99,3 +99,32 @@ def test_ctrl_c_in_a_dask_sweep_is_one_clean_line(tmp_path):
     assert len(errors) == 1 and errors[0].startswith("error: interrupted;") and "run the same command again" in errors[0]
     assert not [ln for ln in err.splitlines() if "KeyboardInterrupt" in ln or "distributed" in ln.lower()], err
     assert not list((tmp_path / "out" / "cases").glob("*.claim"))
+
+
+PORT_HOLDER = """
+import socket, sys
+held = socket.socket()
+try:                                # hold dask's default HTTP port, as another cluster on the machine would
+    held.bind(("", 8787)); held.listen()
+except OSError:                     # someone else holds it already: the same situation
+    pass
+from mbs.sweep.executors import DaskExecutor
+if __name__ == "__main__":
+    ex = DaskExecutor(n_workers=1)
+    port = ex.client.run_on_scheduler(lambda dask_scheduler: [s.getsockname()[1] for s in
+                                                              dask_scheduler.http_server._sockets.values()])
+    print("http", port)
+    ex.close()
+"""
+
+
+def test_a_cluster_takes_a_free_port_when_8787_is_held(tmp_path):
+    """No fixed port: the scheduler's HTTP server (it starts even without a dashboard) listens on a free
+    loopback port, so a second cluster on the machine neither warns nor collides."""
+    (tmp_path / "holder.py").write_text(PORT_HOLDER)
+    p = subprocess.run([sys.executable, "holder.py"], cwd=tmp_path, env=_env(), capture_output=True, text=True,
+                       timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert "8787" not in p.stderr and "already in use" not in p.stderr, p.stderr
+    port = int(p.stdout.split("http")[1].strip(" []\n"))
+    assert port != 8787

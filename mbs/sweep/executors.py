@@ -74,7 +74,8 @@ class SerialExecutor(Executor):
 class DaskExecutor(Executor):
     """dask.distributed executor: a LocalCluster (default) or an existing scheduler address."""
 
-    def __init__(self, scheduler: str | None = None, n_workers: int | None = None, timeout: str = "30s"):
+    def __init__(self, scheduler: str | None = None, n_workers: int | None = None, timeout: str = "30s",
+                 dashboard: bool = False):
         try:
             import dask
             from distributed import Client, LocalCluster
@@ -100,11 +101,16 @@ class DaskExecutor(Executor):
             pre = {k: v for k, v in dask.config.get("distributed.nanny.pre-spawn-environ", {}).items()
                    if k != "MALLOC_TRIM_THRESHOLD_"}
             dask.config.set({"distributed.nanny.pre-spawn-environ": {**pre, **env}})
+            # the scheduler's HTTP server starts even without a dashboard, and on the fixed port 8787 unless
+            # given an address: a free port on loopback (no warning when another cluster holds 8787)
+            http = {"dashboard": dashboard, "dashboard_address": "127.0.0.1:0"}
             with _sigint_ignored():    # the workers inherit it: Ctrl-C reaches this process only, no worker tracebacks
                 self.cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                                            silence_logs=40, env=env)
+                                            scheduler_kwargs=http, silence_logs=40, env=env)
             self.client = Client(self.cluster)
             self.name = f"dask LocalCluster ({n} workers x 1 thread)"
+            if dashboard:
+                self.name += f", dashboard {self.client.dashboard_link}"
         self.n_workers = max(1, len(self.client.scheduler_info().get("workers", {})))
 
     def map_unordered(self, fn, jobs):
@@ -196,8 +202,10 @@ def check_options(serial: bool = False, scheduler: str | None = None, n_workers:
         raise ConfigError(f"--workers: must be >= 1, got {n_workers}")
 
 
-def make_executor(serial: bool = False, scheduler: str | None = None, n_workers: int | None = None) -> Executor:
+def make_executor(serial: bool = False, scheduler: str | None = None, n_workers: int | None = None,
+                  dashboard: bool = False) -> Executor:
+    """``dashboard``: serve dask's dashboard of a LocalCluster on a free loopback port (needs bokeh)."""
     check_options(serial, scheduler, n_workers)
     if serial:
         return SerialExecutor()
-    return DaskExecutor(scheduler=scheduler, n_workers=n_workers)
+    return DaskExecutor(scheduler=scheduler, n_workers=n_workers, dashboard=dashboard)
