@@ -12,10 +12,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .config import GearboxConfig, load
-from .results import Results, static_element_loads
-from .system import LinearSystem, assemble
-from .train import build_train
+from .model.config import GearboxConfig, load
+from .post.results import Results
+from .solvers.static import static_element_loads
+from .model.system import LinearSystem, assemble
+from .model.train import build_train
 from gearbox_base.units import ConfigError
 from .solvers.modal import growing_roots, run_modal
 
@@ -133,8 +134,8 @@ def run(cfg: GearboxConfig, solver: str = "fourier", system: LinearSystem | None
         tol = cfg.solver.exact_tolerance
         resp = run_periodic(system, **grid, **{"tol": tol, "prune": tol, **kw})
     else:
-        from .solvers.transient import options_from_config, run_transient, transient_results
+        from .solvers.transient import options_from_config, run_transient
         progress = kw.pop("progress", None)
         opts = kw.pop("options", None) or options_from_config(cfg, **kw)
-        return transient_results(run_transient(system, opts, progress=progress), cfg.as_dict())
+        return Results.from_response(run_transient(system, opts, progress=progress), cfg.as_dict())
     return Results.from_response(resp, cfg.as_dict())

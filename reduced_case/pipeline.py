@@ -3,7 +3,7 @@
 A source is a geometry TOML (``[geometry]`` table, optional ``mesh_size``), an STL-import TOML
 (``[stl]`` table, see :func:`stl_mesh`), a mesh file (``.msh``, ``.inp``, ``.npz``) or nothing
 (the default case); a TOML may also give ``cutoff`` (Hz) and ``isolator_counts``.  The command
-line (:mod:`mbs.cli_reduce`) checks the options and calls :func:`reduce_case`.
+line (:mod:`mbs.cli.reduce`) checks the options and calls :func:`reduce_case`.
 """
 from __future__ import annotations
 

@@ -25,8 +25,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from mbs import api  # noqa: E402
-from mbs.config import load, loads  # noqa: E402
-from mbs.solvers.transient import TransientOptions, run_transient, transient_results  # noqa: E402
+from mbs.model.config import load, loads  # noqa: E402
+from mbs.post.results import Results  # noqa: E402
+from mbs.solvers.transient import TransientOptions, run_transient  # noqa: E402
 
 
 def main(argv=None):
@@ -47,7 +48,7 @@ def main(argv=None):
 
     resp = run_transient(system, opts, progress=progress)
     print(file=sys.stderr)
-    res = transient_results(resp, cfg.as_dict())
+    res = Results.from_response(resp, cfg.as_dict())
     out = Path(a.out)
     res.save(out, figures=False)
     model = resp.inertial_model

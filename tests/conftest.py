@@ -17,7 +17,7 @@ atexit.register(shutil.rmtree, _CACHE, ignore_errors=True)
 threadpool_limits(1)
 
 from mbs import api
-from mbs.config import loads
+from mbs.model.config import loads
 
 RIGID = '[case]\nmodel = "rigid"\n'
 
@@ -52,8 +52,8 @@ def baseline_rigid():
 def reproduction_dir(tmp_path_factory):
     """One quick reproduction (gearbox reproduce --quick: 50-period window, 3 counts, 4 stiffnesses, both
     solvers, two sensitivity variants) shared by the tests that read it and by the paper notebooks."""
-    from mbs.reproduce import run_reproduction
-    from mbs.sweep import SerialExecutor
+    from mbs.studies.reproduce import run_reproduction
+    from mbs.studies.sweep import SerialExecutor
     out = tmp_path_factory.mktemp("reproduction")
     run_reproduction(out, ("fourier", "exact"), quick=True, executor=SerialExecutor(), log=lambda m: None)
     return out

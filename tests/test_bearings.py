@@ -1,4 +1,4 @@
-"""Tests of mbs.bearings (journal-bearing dynamic coefficients) and mbs.oil.
+"""Tests of mbs.bearings (journal-bearing dynamic coefficients) and mbs.bearings.oil.
 
 Sign conventions under test: K, C in the caller's frame with the oil-film force
 on the journal f = -K u - C u_dot; load_N is the external force on the journal.

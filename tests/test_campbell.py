@@ -9,12 +9,12 @@ import pytest
 from typer.testing import CliRunner
 
 from mbs import api
-from mbs.campbell import find_crossings, run_campbell
+from mbs.analyses.campbell import find_crossings, run_campbell
 from mbs.cli import app
-from mbs.config import loads
-from mbs.model import Body, GearTrain, Support
+from mbs.model.config import loads
+from mbs.model.elements import Body, GearTrain, Support
 from mbs.solvers.modal import run_modal
-from mbs.system import assemble
+from mbs.model.system import assemble
 
 from conftest import RIGID
 

@@ -10,11 +10,11 @@ import pytest
 from typer.testing import CliRunner
 
 from mbs import api
-from mbs.checks import MOTIONS, rigid_motion, run_checks
+from mbs.analyses.checks import MOTIONS, rigid_motion, run_checks
 from mbs.cli import app
-from mbs.config import LumpedStage, loads
-from mbs.lumped import build_lumped_stage
-from mbs.system import assemble
+from mbs.model.config import LumpedStage, loads
+from mbs.model.lumped import build_lumped_stage
+from mbs.model.system import assemble
 
 from conftest import RIGID, rigid_system
 

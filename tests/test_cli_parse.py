@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from mbs.cli_parse import ISOLATOR_COUNTS, ISOLATOR_STIFFNESS, SPEEDS, Spec, parse_quantity, parse_values
+from mbs.cli.parse import ISOLATOR_COUNTS, ISOLATOR_STIFFNESS, SPEEDS, Spec, parse_quantity, parse_values
 from gearbox_base.units import ConfigError
 
 

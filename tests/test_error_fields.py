@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from mbs.config import loads
+from mbs.model.config import loads
 from gearbox_base.frames import e_r, e_t
-from mbs.train import build_train
-from mbs.train_rules import iso1328_tolerances
+from mbs.model.train import build_train
+from mbs.model.train_rules import iso1328_tolerances
 from gearbox_base.units import ConfigError
 
 FAST = '[case]\nmodel = "rigid"\n[bearings]\ntheory = "short"\n'

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from mbs import api
-from mbs.config import loads
+from mbs.model.config import loads
 
 from conftest import RIGID
 
@@ -51,7 +51,8 @@ def test_reduced_case_reports_the_foundation_force():
       is the weight of every translating member of the train (1e-6): with the exact bearing law the
       carrier-frame members' weight reaches the foundation as the constant force it is.
     * Dynamic: the isolators transmit less than the rigid case (transmissibility 1)."""
-    from mbs.results import foundation_force, static_response
+    from mbs.post.results import foundation_force
+    from mbs.solvers.static import static_response
 
     cfg = loads("[solver]\nn_mesh_periods = 10\nsamples_per_period = 8\n")
     system = api.build_system(cfg)

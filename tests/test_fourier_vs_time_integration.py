@@ -8,10 +8,11 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from mbs.config import LumpedStage
-from mbs.lumped import build_lumped_stage
-from mbs.solvers.fourier import excitation_lines, frequency_response, static_solution
-from mbs.system import assemble
+from mbs.model.config import LumpedStage
+from mbs.model.lumped import build_lumped_stage
+from mbs.solvers.fourier import excitation_lines, frequency_response
+from mbs.solvers.static import static_solution
+from mbs.model.system import assemble
 
 from conftest import rigid_system
 
@@ -42,7 +43,7 @@ def test_lumped_stage_fourier_equals_time_integration_after_transients():
     compare two mesh periods.  Tolerance 1e-4 relative to the dynamic amplitude (achieved ~1e-7)."""
     p = dataclasses.replace(LumpedStage(), n_planets=3, sun_torque=200.0, sun_speed=400.0, carrier_speed=60.0,
                             stiffness_harmonic=0.1, mesh_damping_ratio=0.1, ring_phase=0.3,
-                            k_torsion_carrier=1e8,  # restrains the rigid torsional mode (see mbs.lumped)
+                            k_torsion_carrier=1e8,  # restrains the rigid torsional mode (see mbs.model.lumped)
                             pin_position_errors=(5e-6, 0.0, -2e-6))
     s = assemble(build_lumped_stage(p))
     # Light bearing damping so every mode decays (the lumped form has none by default)

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from mbs import gears as G
+from mbs.model import gears as G
 
 AN, BETA, MN = math.radians(20), math.radians(25), 2.5e-3
 

@@ -1,6 +1,7 @@
-"""The house rules of the tree, checked statically: no module of a lower layer (``gearbox_base`` <
-``reduced_case`` < ``mbs``) imports a higher one, no module import cycle, and the size of files and
-functions (tests/test_import_layers.py imports the lower layers in a fresh interpreter).
+"""The house rules of the tree, checked statically: no module of a lower room (``LAYERS``, from
+``gearbox_base`` up to ``mbs.cli``) imports a higher one, no module import cycle and no package import
+cycle, and the size of files and functions (tests/test_import_layers.py imports the lower layers in a
+fresh interpreter).
 
 ``python tests/test_house.py`` prints the largest files and functions of ``mbs/`` and ``reduced_case/``.
 """
@@ -57,12 +58,68 @@ def sizes():
     return sorted(files, reverse=True), sorted(functions, reverse=True)
 
 
-def test_no_package_imports_a_higher_layer():
-    for p in sources(("gearbox_base", "reduced_case")):
-        up = {m for m in imports_of(p) if m.split(".")[0] == "mbs"}
-        if p.parts[-2] == "gearbox_base" or "gearbox_base" in p.parts:
-            up |= {m for m in imports_of(p) if m.split(".")[0] == "reduced_case"}
-        assert not up, f"{p.relative_to(ROOT)} imports {sorted(up)}"
+# the rooms of the house from the ground up: a module may import its own room and the rooms below it
+LAYERS = ("gearbox_base", "reduced_case", "mbs.bearings", "mbs.model", "mbs.solvers", "mbs.post", "mbs.api",
+          "mbs.analyses", "mbs.studies", "mbs.cli")
+GROUND = {"mbs"}          # the package face (the version): anyone may read it
+
+
+def layer_of(mod: str) -> int:
+    """Index in LAYERS of the longest prefix of ``mod`` (KeyError for a module in no declared room)."""
+    best = [i for i, room in enumerate(LAYERS) if mod == room or mod.startswith(room + ".")]
+    if not best:
+        raise KeyError(mod)
+    return max(best, key=lambda i: len(LAYERS[i]))
+
+
+def package_of(path: Path) -> str:
+    mod = module_name(path)
+    return mod if path.name == "__init__.py" else mod.rpartition(".")[0]
+
+
+def test_every_module_stands_in_a_declared_room():
+    loose = [module_name(p) for p in sources() if module_name(p) not in GROUND and not _has_layer(module_name(p))]
+    assert not loose, f"modules in no room of LAYERS (add the room, in its place): {loose}"
+
+
+def _has_layer(mod: str) -> bool:
+    try:
+        layer_of(mod)
+    except KeyError:
+        return False
+    return True
+
+
+def test_no_module_imports_a_higher_room():
+    """gearbox_base < reduced_case < mbs.bearings < mbs.model < mbs.solvers < mbs.post < mbs.api <
+    mbs.analyses < mbs.studies < mbs.cli: no import runs up."""
+    for p in sources():
+        mod = module_name(p)
+        if mod in GROUND:
+            continue
+        up = sorted(m for m in imports_of(p) if m not in GROUND and layer_of(m) > layer_of(mod))
+        assert not up, f"{p.relative_to(ROOT)} ({LAYERS[layer_of(mod)]}) imports the higher {up}"
+
+
+def test_no_package_import_cycle():
+    """Packages (folders) as nodes: no package imports, through others, a package that imports it."""
+    graph: dict[str, set[str]] = {}
+    packages = {module_name(p) for p in sources() if p.name == "__init__.py"}
+    for p in sources():
+        if p.name == "__init__.py":
+            continue                    # a package face offering its own submodules
+        here = package_of(p)
+        for m in imports_of(p) - GROUND:
+            there = m if m in packages else m.rpartition(".")[0]
+            if there != here:
+                graph.setdefault(here, set()).add(there)
+    assert _cycle(graph) is None, "package loop: " + " -> ".join(_cycle(graph))
+
+
+def test_package_cycle_detection_fails_on_a_loop():
+    """The package check sees a loop that no module cycle shows (a -> b.x, b.y -> a)."""
+    assert _cycle({"a": {"b"}, "b": {"a"}}) == ["a", "b", "a"]
+    assert _cycle({"a": {"b"}, "b": {"c"}}) is None
 
 
 def _cycle(graph: dict[str, set[str]]) -> list[str] | None:

@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 
 from mbs import api
-from mbs.config import loads
-from mbs.isolator_map import run_isolator_map
+from mbs.model.config import loads
+from mbs.analyses.isolator_map import run_isolator_map
 
 from conftest import lumped_twin_layer_case
 

@@ -4,9 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from mbs.config import load
-from mbs.kinematics import compound_kinematics
-from mbs.solvers.fourier import static_solution
+from mbs.model.config import load
+from mbs.model.kinematics import compound_kinematics
+from mbs.solvers.static import static_solution
 
 from conftest import rigid_system
 

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from mbs.lines import Lines, Phasors
+from mbs.model.lines import Lines, Phasors
 
 
 @pytest.mark.parametrize("n", [50, 1000, 1024, 4097])

@@ -1,13 +1,13 @@
 """Gyroscopic (rotating-frame) eigenvalues at nonzero speed through the gearbox code path.
 
-Every system below is built from :mod:`mbs.model` bodies in the carrier frame, assembled by
-:func:`mbs.system.assemble` (the only place G and Kω are formed) and solved by
+Every system below is built from :mod:`mbs.model.elements` bodies in the carrier frame, assembled by
+:func:`mbs.model.system.assemble` (the only place G and Kω are formed) and solved by
 :func:`mbs.solvers.modal.run_modal` — the same path as ``gearbox modes`` / ``gearbox campbell``.
 
 Sign conventions (ours vs Cooley & Parker 2012)
 -----------------------------------------------
 A point of a carrier-frame body has inertial position ``r = R(Ωt)(c + q)``, with ``R`` the
-rotation from H towards V (the positive sense of :mod:`mbs.model`; a positive carrier speed turns
+rotation from H towards V (the positive sense of :mod:`mbs.model.elements`; a positive carrier speed turns
 the carrier frame that way, as ``BearingCoupling.exact_matrices`` uses ``R(φ = Ωt)``), ``c`` the
 nominal centre and ``q = (H, V)``.  With ``J = [[0, −1], [1, 0]]`` (``Ṙ = Ω R J``, ``J² = −I``)::
 
@@ -84,12 +84,12 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from mbs.config import LumpedStage
+from mbs.model.config import LumpedStage
 from gearbox_base.frames import rot
-from mbs.lumped import build_lumped_stage
-from mbs.model import Bearing, Body, GearTrain, Support
+from mbs.model.lumped import build_lumped_stage
+from mbs.model.elements import Bearing, Body, GearTrain, Support
 from mbs.solvers.modal import run_modal
-from mbs.system import assemble
+from mbs.model.system import assemble
 
 from test_literature_planetary import CP12_ALPHA, CP12_PARAMS, CP12_RADII, closed_geometry
 
@@ -281,7 +281,7 @@ TILT = dict(W=100.0, Id=2.0, Ip=3.0, k=1e6, a=0.3, m=50.0)
 def tilting_rotor(W=TILT["W"]):
     """A carrier-frame rigid rotor (I_d, I_p) tilting on two isotropic fixed-frame journals at ±a, spin held by a
     torsion spring to ground."""
-    from mbs.model import TorsionSpring
+    from mbs.model.elements import TorsionSpring
     p = TILT
     body = Body("c", "carrier", p["m"], p["Ip"], 0.1, tilt=True, inertia_transverse=p["Id"], station=0.0)
     K = p["k"] * np.eye(2)
@@ -318,7 +318,7 @@ def test_exudyn_rigid_body_tilt_follows_the_closed_form():
     ≈ (ωh)²/12 per radian ≈ 3e-6, 2.3e-4 of the amplitude at the end; the opposite gyroscopic sign would be
     off by 2: tolerance 1e-3)."""
     import scipy.linalg as sla
-    from mbs.lines import Lines
+    from mbs.model.lines import Lines
     from mbs.solvers.transient import TransientOptions, run_transient
     p, W = TILT, TILT["W"]
     s = tilting_rotor(W)

@@ -1,4 +1,4 @@
-"""Literature validation of the lumped planetary stage (:mod:`mbs.lumped`).
+"""Literature validation of the lumped planetary stage (:mod:`mbs.model.lumped`).
 
 The lumped stage follows Lin & Parker (1999) [LP99]: three DOF per member
 (u = r·θ, x, y; planets on radial/tangential axes), mesh springs along the
@@ -29,7 +29,7 @@ Geometry note (why the radii below are not Table 1's)
 -----------------------------------------------------
 LP99/CP12 write the model in u = r·θ coordinates and tabulate I/r²; the radii
 then never enter the equations: every mesh is a unit-lever spring whose line
-makes the pressure angle α with the planet's tangential axis.  ``mbs.lumped``
+makes the pressure angle α with the planet's tangential axis.  ``mbs.model.lumped``
 instead builds the real line-of-action geometry (line tangent to the sun /
 ring base circle at ψ ∓ α) and takes each body's lever arm from it.  That is
 the same model only if the geometry closes, r_s + r_p = R cos α_s and
@@ -51,10 +51,10 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from mbs.config import LumpedStage
-from mbs.lumped import build_lumped_stage
+from mbs.model.config import LumpedStage
+from mbs.model.lumped import build_lumped_stage
 from mbs.solvers.modal import run_modal
-from mbs.system import assemble
+from mbs.model.system import assemble
 
 TWO_PI = 2.0 * math.pi
 
@@ -268,13 +268,13 @@ def test_cooley_parker_2012_table2_zero_speed(n_planets):
 
 @pytest.mark.parametrize("n_planets", [3, 4, 5])
 def test_lin_parker_1999_table2_with_the_tables_own_radii(n_planets):
-    """The lumped form keeps the literature's lever-arm convention (mbs.lumped), so the paper's Table 1
+    """The lumped form keeps the literature's lever-arm convention (mbs.model.lumped), so the paper's Table 1
     radii — which do not close geometrically — reproduce Table 2 directly (the defaults of LumpedStage
     are that Table 1; carrier radius 88.4 mm)."""
     import dataclasses
-    from mbs.config import LumpedStage
-    from mbs.lumped import build_lumped_stage
-    from mbs.system import assemble
+    from mbs.model.config import LumpedStage
+    from mbs.model.lumped import build_lumped_stage
+    from mbs.model.system import assemble
     system = assemble(build_lumped_stage(dataclasses.replace(LumpedStage(), n_planets=n_planets)))
     modes = classified_modes(system, n_planets)
     assert check_against_table(modes, LP99_TABLE[n_planets], n_planets) < RTOL

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from mbs import api
-from mbs.config import LumpedStage, loads
-from mbs.results import Results, load_sharing
+from mbs.model.config import LumpedStage, loads
+from mbs.post.results import Results, load_sharing
 from mbs.solvers.fourier import run_fourier
 
 from conftest import ISOTROPIC_CARRIER_JOURNALS, RIGID
@@ -49,9 +49,9 @@ def test_three_planet_floating_sun_compensates_pin_error_statically():
     """With a floating sun and 3 planets the static loads stay equal (statically determinate)."""
     p = dataclasses.replace(LumpedStage(), n_planets=3, sun_torque=100.0, k_bearing_sun=0.0,
                             k_torsion_carrier=1e9, pin_position_errors=(20e-6, 0.0, 0.0))
-    from mbs.lumped import build_lumped_stage
-    from mbs.system import assemble
-    from mbs.solvers.fourier import static_solution
+    from mbs.model.lumped import build_lumped_stage
+    from mbs.model.system import assemble
+    from mbs.solvers.static import static_solution
     s = assemble(build_lumped_stage(p))
     q = static_solution(s)
     P = [m.k_mean * (m.w @ q) for m in s.meshes if m.kind == "external"]

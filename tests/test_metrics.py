@@ -1,4 +1,4 @@
-"""The metric registry (mbs.metrics): every registered metric reaches the run summary, the sweep store's
+"""The metric registry (mbs.post.metrics): every registered metric reaches the run summary, the sweep store's
 variables and curves, the sweep figures and the ``gearbox run`` table, with the value the registry computes.
 
 A small rigid-case sweep over two torques (short bearing theory, 10 mesh periods: about a second).
@@ -8,9 +8,9 @@ import json
 import numpy as np
 import pytest
 
-from mbs.cli_app import summary_text
-from mbs.metrics import FORCE_METRICS, RANGE_STATS, STAGE_METRICS, STAGES, force_record, rms_dynamic, rms_resultant
-from mbs.sweep import SerialExecutor, loads_spec, run_sweep
+from mbs.cli.app import summary_text
+from mbs.post.metrics import FORCE_METRICS, RANGE_STATS, STAGE_METRICS, STAGES, force_record, rms_dynamic, rms_resultant
+from mbs.studies.sweep import SerialExecutor, loads_spec, run_sweep
 
 SWEEP = """
 [sweep]

@@ -1,5 +1,5 @@
 """The coupling vectors generated from geometry reproduce the paper's projections (Eq. 3–4, 10–13),
-with the frame and sign conventions documented in mbs.model."""
+with the frame and sign conventions documented in mbs.model.elements."""
 import math
 
 import numpy as np

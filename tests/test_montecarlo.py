@@ -11,16 +11,16 @@ import xarray as xr
 from typer.testing import CliRunner
 
 from mbs.cli import app
-from mbs.config import from_dict
-from mbs.montecarlo import loads_study
-from mbs.montecarlo.evaluate import ACCURACY, evaluate
-from mbs.montecarlo.responses import build_at_loads, histories, solve
-from mbs.montecarlo.runner import prepare, unit_responses
-from mbs.montecarlo.stats import quantile_ci
-from mbs.montecarlo.tables import build_tables
-from mbs.montecarlo.variables import draw, sample_table, variables
-from mbs.results import Results
-from mbs.sweep.executors import SerialExecutor
+from mbs.model.config import from_dict
+from mbs.studies.montecarlo import loads_study
+from mbs.studies.montecarlo.evaluate import ACCURACY, evaluate
+from mbs.studies.montecarlo.responses import build_at_loads, histories, solve
+from mbs.studies.montecarlo.runner import prepare, unit_responses
+from mbs.studies.montecarlo.stats import quantile_ci
+from mbs.studies.montecarlo.tables import build_tables
+from mbs.studies.montecarlo.variables import draw, sample_table, variables
+from mbs.post.results import Results
+from mbs.studies.sweep.executors import SerialExecutor
 from gearbox_base.units import ConfigError
 
 STUDY = """

@@ -14,15 +14,15 @@ import pytest
 from typer.testing import CliRunner
 
 from mbs.cli import app
-from mbs.config import from_dict, load
-from mbs.design import optimizer
-from mbs.design.evaluate import EVALUATOR, separation
-from mbs.design.optimizer import Evaluations, run_generations
-from mbs.design.pareto import nondominated, pareto_set
-from mbs.design.report import to_toml
-from mbs.design.study import Resonance, loads_study
-from mbs.sweep.executors import SerialExecutor
-from mbs.sweep.store import ResultStore
+from mbs.model.config import from_dict, load
+from mbs.studies.optimize import optimizer
+from mbs.studies.optimize.evaluate import EVALUATOR, separation
+from mbs.studies.optimize.optimizer import Evaluations, run_generations
+from mbs.studies.optimize.pareto import nondominated, pareto_set
+from mbs.studies.optimize.report import to_toml
+from mbs.studies.optimize.study import Resonance, loads_study
+from mbs.studies.sweep.executors import SerialExecutor
+from mbs.studies.sweep.store import ResultStore
 from gearbox_base.units import ConfigError
 
 pytest.importorskip("pymoo")
@@ -154,7 +154,7 @@ def test_separation_from_the_excitation_bands():
 
 
 def test_design_toml_round_trips_the_resolved_config(tmp_path):
-    from mbs.sweep.cases import resolved_config
+    from mbs.studies.sweep.cases import resolved_config
     cfg = from_dict({**load().as_dict(), "overrides": {"mass.s1": 12.0}})
     cfg = cfg.with_changes(errors=cfg.errors.__class__(**{**vars(cfg.errors), "pin_errors_radial": {"m2": 2e-6}}))
     p = tmp_path / "design.toml"

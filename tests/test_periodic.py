@@ -7,12 +7,12 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from mbs import api
-from mbs.config import LumpedStage, loads
-from mbs.lumped import build_lumped_stage
-from mbs.model import Bearing, Body, GearTrain
-from mbs.results import Results
+from mbs.model.config import LumpedStage, loads
+from mbs.model.lumped import build_lumped_stage
+from mbs.model.elements import Bearing, Body, GearTrain
+from mbs.post.results import Results
 from mbs.solvers.exact import PeriodicModel, run_periodic, solve_periodic
-from mbs.system import assemble
+from mbs.model.system import assemble
 
 from conftest import ISOTROPIC_CARRIER_JOURNALS, RIGID
 

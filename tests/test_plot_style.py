@@ -6,8 +6,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from mbs.plot_style import line_peaks, mark_frequencies, mean_dwarfs, merged_marks, stem_spectrum, window_note  # noqa: E402
-from mbs.results import amplitude_spectrum  # noqa: E402
+from mbs.post.plot_style import line_peaks, mark_frequencies, mean_dwarfs, merged_marks, stem_spectrum, window_note  # noqa: E402
+from mbs.post.results import amplitude_spectrum  # noqa: E402
 
 FREQS = {"f1": 1944.4, "f2": 538.3, "fH": 2.5756, "fp": 20.69, "fr1": 8.491, "fs2": 5.915, "fm": 9.124, "fr2": 2.5756}
 

@@ -6,7 +6,7 @@ import pytest
 from typer.testing import CliRunner
 
 from mbs.cli import app
-from mbs.reproduce import judge
+from mbs.studies.reproduce import judge
 
 
 def test_trend_rules_on_constructed_curves():
@@ -72,7 +72,7 @@ def test_reproduce_refuses_bad_options(tmp_path):
 
 def test_every_study_has_its_own_store_and_grid():
     """Study names are store directories: two variants must never share one (a sign is part of the name)."""
-    from mbs.reproduce.plan import STIFFNESS_N_PER_UM, VARIANTS, Study, studies
+    from mbs.studies.reproduce.plan import STIFFNESS_N_PER_UM, VARIANTS, Study, studies
     plan = studies(("fourier", "exact"))
     assert len({s.name for s in plan}) == len(plan) == 4 + 2 * (len(VARIANTS) - 1)
     assert Study("count", "inner shell mass −30 %", "fourier").name != Study("count", "inner shell mass +30 %",

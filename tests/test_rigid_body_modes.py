@@ -13,7 +13,7 @@ from typer.testing import CliRunner
 
 from mbs import api
 from mbs.cli import app
-from mbs.config import loads
+from mbs.model.config import loads
 from mbs.solvers.modal import ZERO_TOL, growing_roots, modes_of, run_modal
 
 FREE = "[lumped_stage]\nn_planets = {n}\nk_torsion_ring = \"{k_ring}\"\nmesh_damping_ratio = {zeta}\n"
@@ -67,7 +67,19 @@ def test_a_genuinely_soft_mode_is_not_rigid():
     md = run_modal(s, damped=False)
     assert md.n_rigid == 1                                 # the carrier/sun rotation stays free
     low = md.natural_frequencies_Hz[md.oscillatory[0]]
-    assert low > ZERO_TOL * md.scale_1_s / (2 * np.pi)
+    assert low > ZERO_TOL * md.stiffness_scale_1_s / (2 * np.pi)
+
+
+def test_a_slow_whirl_is_growth_whatever_the_fast_roots():
+    """Unloaded carrier journals under the paper's Eq. 5 law whirl at Re λ ≈ +0.013 1/s, while the stiff
+    film roots reach |λ| ~ 1.7e7 1/s: the growth tolerance follows round-off (floor ~4e-6 1/s), not the
+    fastest root (1e-8 of it would be 0.17 1/s and hide the whirl)."""
+    s = api.build_system(loads('[case]\nmodel = "rigid"\n[operating]\ngravity = 0.0\n'
+                               '[coupling]\ncarrier_bearing_coupling = "paper"\n'))
+    md = run_modal(s)
+    assert md.growth_floor_1_s < 1e-4 and np.abs(md.eigenvalues).max() > 1e6
+    grow = [u["eigenvalue_real_1_s"] for u in md.unstable]
+    assert len(grow) >= 1 and min(grow) == pytest.approx(0.0132, rel=0.05)
 
 
 def test_default_gearbox_has_no_rigid_mode():

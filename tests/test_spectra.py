@@ -1,12 +1,12 @@
-"""Bearing-force line spectra and their split by origin (mbs.spectra)."""
+"""Bearing-force line spectra and their split by origin (mbs.post.spectra)."""
 import numpy as np
 import pytest
 
 from conftest import rigid_system
 from mbs import api
-from mbs.lines import Lines
-from mbs.results import coupling_forces
-from mbs.spectra import GROUPS, force_lines, line_group, rms_by_group, rotate_lines
+from mbs.model.lines import Lines
+from mbs.solvers.response import coupling_forces
+from mbs.post.spectra import GROUPS, force_lines, line_group, rms_by_group, rotate_lines
 
 
 def test_rotate_lines_is_the_carrier_rotation():

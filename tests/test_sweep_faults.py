@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from gearbox_base.atomic import owner_tag
-from mbs.sweep import ResultStore, SerialExecutor, generate_cases, loads_spec, run_sweep
+from mbs.studies.sweep import ResultStore, SerialExecutor, generate_cases, loads_spec, run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 SWEEP = """
@@ -108,7 +108,7 @@ try:                                # hold dask's default HTTP port, as another 
     held.bind(("", 8787)); held.listen()
 except OSError:                     # someone else holds it already: the same situation
     pass
-from mbs.sweep.executors import DaskExecutor
+from mbs.studies.sweep.executors import DaskExecutor
 if __name__ == "__main__":
     ex = DaskExecutor(n_workers=1)
     port = ex.client.run_on_scheduler(lambda dask_scheduler: [s.getsockname()[1] for s in

@@ -17,7 +17,7 @@ import xarray as xr
 from typer.testing import CliRunner
 
 from mbs.cli import app
-from mbs.sweep import ResultStore, SerialExecutor, generate_cases, loads_spec, run_sweep
+from mbs.studies.sweep import ResultStore, SerialExecutor, generate_cases, loads_spec, run_sweep
 
 SWEEP = """
 [sweep]
@@ -140,7 +140,7 @@ def test_killed_process_resumes(reference, tmp_path):
 
 
 def test_local_cluster_equals_serial_bit_for_bit(reference, tmp_path):
-    from mbs.sweep import DaskExecutor
+    from mbs.studies.sweep import DaskExecutor
     ref, _ = reference
     out = tmp_path / "d"
     with DaskExecutor(n_workers=2) as ex:

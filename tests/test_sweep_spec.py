@@ -3,7 +3,7 @@ from pathlib import Path
 
 import pytest
 
-from mbs.sweep import generate_cases, load_spec, loads_spec
+from mbs.studies.sweep import generate_cases, load_spec, loads_spec
 from gearbox_base.units import ConfigError
 
 ROOT = Path(__file__).resolve().parents[1]

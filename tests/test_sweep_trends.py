@@ -17,7 +17,7 @@ import pytest
 
 pytestmark = pytest.mark.slow       # the quick tier (-m "not slow") leaves this module out
 
-from mbs.sweep import SerialExecutor, loads_spec, run_sweep
+from mbs.studies.sweep import SerialExecutor, loads_spec, run_sweep
 
 
 COARSE = """

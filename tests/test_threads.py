@@ -8,7 +8,7 @@ import pytest
 
 CODE = """
 import json
-from mbs.sweep.threads import single_thread
+from mbs.studies.sweep.threads import single_thread
 from threadpoolctl import threadpool_info
 with single_thread():
     import scipy.linalg

@@ -1,7 +1,7 @@
 """Progress as plain lines when stderr is not a terminal (logs, CI)."""
 import io
 
-from mbs.ticker import Ticker
+from gearbox_base.ticker import Ticker
 
 
 def test_plain_lines_at_intervals_and_at_the_end():

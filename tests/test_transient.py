@@ -17,11 +17,12 @@ import numpy as np
 import pytest
 
 from mbs import api
-from mbs.config import loads
-from mbs.results import Results
-from mbs.solvers.fourier import run_fourier, static_solution
+from mbs.model.config import loads
+from mbs.post.results import Results
+from mbs.solvers.fourier import run_fourier
+from mbs.solvers.static import static_solution
 from mbs.solvers.inertial import build_inertial_model
-from mbs.solvers.transient import TransientOptions, run_transient, transient_results
+from mbs.solvers.transient import TransientOptions, run_transient
 
 
 def lumped_toml(harmonic=0.1, carrier_speed=50.0, errors=("5 um", "0 um", "0 um"), torque=200.0, f_mesh=400.0):
@@ -70,7 +71,7 @@ def test_inertial_map_roundtrip_and_rotating_static_equilibrium():
 def test_single_planetary_stage_transient_vs_fourier_within_1_percent():
     cfg, s = lumped_system()
     r = run_transient(s, TransientOptions(n_periods=100, initial="static", settle=0.05))
-    tr = transient_results(r)
+    tr = Results.from_response(r)
     fo = Results.from_response(run_fourier(s, t=r.t))
     assert r.meta["threads"] == 1
     for name in tr.bearing:
@@ -93,7 +94,7 @@ def test_automatic_steady_state_detection():
     h = r.meta["settle_history"]
     assert r.meta["settled"] and h[0]["chunk_s"] == pytest.approx(2 * math.pi / 50.0, rel=0.05)
     assert h[-1]["max_rel_change"] < 1e-3 and r.meta["t_record_start_s"] >= 2 * h[0]["chunk_s"]
-    tr, fo = transient_results(r), Results.from_response(run_fourier(s, t=r.t))
+    tr, fo = Results.from_response(r), Results.from_response(run_fourier(s, t=r.t))
     assert tr.rms_resultant("planet_1") == pytest.approx(fo.rms_resultant("planet_1"), rel=1e-2)
 
 
@@ -142,7 +143,7 @@ def test_tooth_separation_switch():
     cfg, s = lumped_system(harmonic=0.3, torque=2.0, errors=("40 um", "0 um", "0 um"))
     r = run_transient(s, TransientOptions(n_periods=40, initial="static", settle=0.01, contact_loss=True))
     assert r.contact_loss
-    res = transient_results(r)
+    res = Results.from_response(r)
     P = np.vstack(list(res.mesh.values()))
     assert P.min() >= 0.0 and (P == 0).any()      # some tooth pairs separate
 

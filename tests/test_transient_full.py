@@ -16,12 +16,13 @@ import pytest
 
 from conftest import rigid_system
 from mbs import api
-from mbs.config import loads
-from mbs.response import Response
-from mbs.results import Results
-from mbs.solvers.fourier import run_fourier, static_state
+from mbs.model.config import loads
+from mbs.solvers.response import Response
+from mbs.post.results import Results
+from mbs.solvers.fourier import run_fourier
+from mbs.solvers.static import static_state
 from mbs.solvers.exact import solve_periodic
-from mbs.solvers.transient import TransientOptions, run_transient, transient_results
+from mbs.solvers.transient import TransientOptions, run_transient
 
 PAPER_LAW = '[coupling]\ncarrier_bearing_coupling = "paper"\n'
 
@@ -77,7 +78,7 @@ def test_full_model_transient_vs_exact_and_the_cause_of_the_fourier_difference()
     for law, extra in (("exact", ""), ("paper", PAPER_LAW)):
         _cfg, s = rigid_system(extra)
         X = solve_periodic(s, tol=1e-8).X
-        tr = transient_results(run_transient(s, TransientOptions(n_periods=40, initial="exact", initial_lines=X,
+        tr = Results.from_response(run_transient(s, TransientOptions(n_periods=40, initial="exact", initial_lines=X,
                                                                  settle=0.02)))
         t = tr.t
         ex = Results.from_response(Response(s, t, None, None, X.split_dc()[0], "exact", lines=X))

@@ -47,9 +47,9 @@ import numpy as np
 import pytest
 
 from mbs import api
-from mbs.config import loads
-from mbs.response import Response
-from mbs.results import Results
+from mbs.model.config import loads
+from mbs.solvers.response import Response
+from mbs.post.results import Results
 
 pytest.importorskip("reduced_case")
 
@@ -71,7 +71,7 @@ def _rel(a, b):
 @pytest.mark.slow    # 214 s measured, 204 s of it the exact solver; the transient is 5 s
 def test_full_model_reduced_case_transient_vs_exact_periodic(reduced):
     from mbs.solvers.exact import run_periodic
-    from mbs.solvers.transient import TransientOptions, run_transient, transient_results
+    from mbs.solvers.transient import TransientOptions, run_transient
     cfg, s = reduced
     assert s.train.case is not None
     t0 = time.perf_counter()
@@ -84,7 +84,7 @@ def test_full_model_reduced_case_transient_vs_exact_periodic(reduced):
     r = run_transient(s, TransientOptions(n_periods=N_PERIODS, initial="exact", initial_lines=X, settle=SETTLE_S))
     t_tr = time.perf_counter() - t0
     assert r.meta["case_coupling"] == "condensed" and r.meta["condensed_case_dofs"] > 0
-    tr = transient_results(r)
+    tr = Results.from_response(r)
     ref = Results.from_response(Response(s, r.t, X.evaluate(r.t), X.derivative().evaluate(r.t), ex.q_static,
                                          "exact", meta=dict(ex.meta)))
     print(f"\nexact solver: {ex.meta.get('iterations')} iterations, relative change {ex.meta.get('relative_change'):.1e}, "

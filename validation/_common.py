@@ -34,9 +34,9 @@ REPRODUCTION = Path(os.environ.get("VALIDATION_REPRODUCTION") or (FIGURES / "rep
 CASE, CASE_NOTE = "reduced", "reduced_case twin-layer case (FE + Craig-Bampton, the committed coarse mesh)"
 
 from mbs import api  # noqa: E402  (after the path above: this tree's mbs)
-from mbs.config import loads  # noqa: E402
-from mbs.reproduce import load_or_run  # noqa: E402
-from mbs.sweep.grid import evaluate_grid  # noqa: E402
+from mbs.model.config import loads  # noqa: E402
+from mbs.studies.reproduce import load_or_run  # noqa: E402
+from mbs.analyses.grid import evaluate_grid  # noqa: E402
 
 
 def savefig(fig, name: str) -> Path:
@@ -79,7 +79,7 @@ def write_result(name: str, data: dict) -> None:
 
 def variant_rows(variants: dict, run_variant, row, baseline) -> list[dict]:
     """``{"variant": label, **row(results)}`` for each variant (label -> TOML added to the notebook's
-    case), in order, through the one grid loop of :mod:`mbs.sweep.grid`; ``run_variant(toml)`` computes
+    case), in order, through the one grid loop of :mod:`mbs.analyses.grid`; ``run_variant(toml)`` computes
     a variant, ``baseline`` (results) stands for the label "baseline"."""
     def one(item):
         label, extra = item

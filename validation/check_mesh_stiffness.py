@@ -16,7 +16,7 @@
 #
 # **Reference.**  For a helical mesh of constant stiffness per unit contact-line length, k(t) is
 # proportional to the total length of the contact lines in the plane of action (rectangle εα × b,
-# lines inclined by the base helix angle, one base pitch apart).  `mbs.gears.exact_contact_length`
+# lines inclined by the base helix angle, one base pitch apart).  `mbs.model.gears.exact_contact_length`
 # integrates that length directly (4000 face strips); its Fourier coefficients are compared with
 # Eq. 9 (A_k, B_k, including the phase) for the four meshes of the gearbox, with εβ the overlap
 # ratio of ONE helix (width b/2) of the herringbone — the reading of Eq. 9 under which it is exact
@@ -44,7 +44,7 @@ import math  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from mbs import gears as G  # noqa: E402
+from mbs.model import gears as G  # noqa: E402
 
 AN, BETA, MN = math.radians(20), math.radians(25), 2.5e-3
 MESHES = {"s1–p (diff. ext.)": (41, 94, False, 0.120), "p–r1 (diff. int.)": (94, 229, True, 0.120),

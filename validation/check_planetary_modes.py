@@ -24,7 +24,7 @@
 #
 # **Tolerance: 0.1 %** per frequency (table rounding to 0.1 Hz / 4 significant digits).
 #
-# **Model.**  `mbs.lumped` (the `[lumped_stage]` form of the package): 3 DOF per member, mesh springs on
+# **Model.**  `mbs.model.lumped` (the `[lumped_stage]` form of the package): 3 DOF per member, mesh springs on
 # the lines of action.  The radii are chosen to close the line-of-action geometry
 # (r_s + r_p = R cos α), see the module docstring of the test; the radii do not enter the
 # literature model.
@@ -46,10 +46,10 @@ import math  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from mbs.config import LumpedStage  # noqa: E402
-from mbs.lumped import build_lumped_stage  # noqa: E402
+from mbs.model.config import LumpedStage  # noqa: E402
+from mbs.model.lumped import build_lumped_stage  # noqa: E402
 from mbs.solvers.modal import run_modal  # noqa: E402
-from mbs.system import assemble  # noqa: E402
+from mbs.model.system import assemble  # noqa: E402
 
 LP99 = dict(alpha=24.6, radii=(77.4e-3 / 2, 100.3e-3 / 2), params=dict(
     mass_sun=0.4, mass_ring=2.35, mass_carrier=5.43, mass_planet=0.66,
@@ -110,7 +110,7 @@ ref, ours = table_frequencies(LP99, 5), model_frequencies(LP99, 5)
 ax.plot(ref, ours, "o")
 ax.plot([0, ref.max()], [0, ref.max()], "k--", lw=0.7)
 ax.set_xlabel("Lin & Parker 1999 Table 2, N = 5 [Hz]")
-ax.set_ylabel("mbs.lumped [Hz]")
+ax.set_ylabel("mbs.model.lumped [Hz]")
 savefig(fig, "check_planetary_modes_lp99")
 plt.show() if "ipykernel" in sys.modules else plt.close(fig)
 

@@ -50,16 +50,16 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from mbs import api  # noqa: E402
-from mbs.config import loads  # noqa: E402
-from mbs.results import Results  # noqa: E402
+from mbs.model.config import loads  # noqa: E402
+from mbs.post.results import Results  # noqa: E402
 from mbs.solvers.fourier import run_fourier  # noqa: E402
 from mbs.solvers.exact import run_periodic  # noqa: E402
-from mbs.solvers.transient import TransientOptions, run_transient, transient_results  # noqa: E402
+from mbs.solvers.transient import TransientOptions, run_transient  # noqa: E402
 
 cfg = loads(RIGID_TOML)
 system = api.build_system(cfg)
 api.check_stability(system)
-tr = transient_results(run_transient(system, TransientOptions(n_periods=N_PERIODS, initial="fourier",
+tr = Results.from_response(run_transient(system, TransientOptions(n_periods=N_PERIODS, initial="fourier",
                                                               settle=SETTLE_S)))
 t = tr.t
 fo = Results.from_response(run_fourier(system, t=t))

@@ -37,8 +37,8 @@ import numpy as np  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 
 from mbs import api  # noqa: E402
-from mbs.config import loads  # noqa: E402
-from mbs.plots import bearing_figure  # noqa: E402
+from mbs.model.config import loads  # noqa: E402
+from mbs.post.plots import bearing_figure  # noqa: E402
 
 print("case model:", CASE, "—", CASE_NOTE)
 solver_toml = f"[solver]\nn_mesh_periods = {N_PERIODS}\nsamples_per_period = {SAMPLES}\n"

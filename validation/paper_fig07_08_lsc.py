@@ -34,8 +34,8 @@ print(f"coarse={COARSE}  figures -> {FIGURES}")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from mbs import api  # noqa: E402
-from mbs.config import loads  # noqa: E402
-from mbs.plots import lsc_figure  # noqa: E402
+from mbs.model.config import loads  # noqa: E402
+from mbs.post.plots import lsc_figure  # noqa: E402
 
 print("case model:", CASE, "—", CASE_NOTE)
 prefix = ""

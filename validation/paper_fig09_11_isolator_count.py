@@ -19,7 +19,7 @@
 # isolators between inner and outer shell goes from 3 to 18 (7.3e6 N/m, 6.6e5 N·s/m each), on the
 # reduced twin-layer case, with the paper's Fourier method and the exact periodic solver.
 #
-# Everything shown is read from the reproduction (`gearbox reproduce`, `mbs.reproduce`): the studies,
+# Everything shown is read from the reproduction (`gearbox reproduce`, `mbs.studies.reproduce`): the studies,
 # the verdict of each of the paper's claims by the rules written in its report, and the sensitivity of
 # each claim to what the paper does not give.  If no reproduction is found it is computed first (with
 # `VALIDATION_COARSE=1` on its quick settings).
@@ -36,7 +36,7 @@ print(f"coarse={COARSE}  reproduction -> {REPRODUCTION}  figures -> {FIGURES}")
 # %%
 import matplotlib.pyplot as plt  # noqa: E402
 
-from mbs.reproduce import load_or_run  # noqa: E402
+from mbs.studies.reproduce import load_or_run  # noqa: E402
 
 rep, data = load_or_run(REPRODUCTION, quick=COARSE, progress=False)
 solvers = rep["meta"]["solvers"]

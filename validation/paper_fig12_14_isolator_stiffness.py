@@ -19,7 +19,7 @@
 # The paper's knees at 30 and 200 N/µm are grid points.  The paper explains them by a natural frequency
 # approaching the excitation; the isolator roots table checks whether such a mode exists.
 #
-# Read from the reproduction (`gearbox reproduce`, `mbs.reproduce`); computed first if missing.
+# Read from the reproduction (`gearbox reproduce`, `mbs.studies.reproduce`); computed first if missing.
 
 # %% tags=["parameters"]
 import os
@@ -33,7 +33,7 @@ print(f"coarse={COARSE}  reproduction -> {REPRODUCTION}  figures -> {FIGURES}")
 # %%
 import matplotlib.pyplot as plt  # noqa: E402
 
-from mbs.reproduce import load_or_run  # noqa: E402
+from mbs.studies.reproduce import load_or_run  # noqa: E402
 
 rep, data = load_or_run(REPRODUCTION, quick=COARSE, progress=False)
 solvers = rep["meta"]["solvers"]

@@ -42,7 +42,7 @@ is :func:`bearing_coefficients` (:mod:`mbs.bearings.coefficients`).
 """
 from __future__ import annotations
 
-from mbs.oil import oil_viscosity
+from .oil import oil_viscosity
 
 from .coefficients import THEORIES, bearing_coefficients, dimensionless_coefficients
 from .finite import CAVITATION_MODELS, DEFAULT_GRID

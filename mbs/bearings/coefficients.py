@@ -117,7 +117,7 @@ def bearing_coefficients(
         = rotation from axis 1 to axis 2).  Non-zero.
     viscosity_Pa_s : float
         Dynamic viscosity of the oil at the film temperature, Pa·s (> 0); see
-        :func:`mbs.oil.oil_viscosity`.
+        :func:`mbs.bearings.oil.oil_viscosity`.
     geometry : JournalBearingGeometry
         D, L, c in m.
     theory : str

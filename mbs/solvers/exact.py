@@ -4,7 +4,7 @@ What the paper's Eq. 27 drops, kept here:
 
 * the parametric term ΔK_m(t)·ΔX(t) of every mesh (ΔK_m(t) = Σ_j Δk_j(t) w_j w_jᵀ);
 * the periodic part of the bearing law of fixed-frame elements on carrier-frame bodies (the carrier
-  journals: :class:`mbs.coupling.Coupling`, harmonics fH, 2fH), as the system carries it.
+  journals: :class:`mbs.model.coupling.Coupling`, harmonics fH, 2fH), as the system carries it.
 
 Method: multi-frequency harmonic balance on line spectra (:mod:`.harmonic`).  Write
 ``K(t) = K̄ + ΔK(t)``, ``D(t) = D̄ + ΔD(t)`` with K̄, D̄ the exact time averages; the steady state
@@ -22,13 +22,13 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from ..lines import Lines
-from ..response import Response
-from ..system import LinearSystem
+from ..model.lines import Lines
+from .response import Response
+from ..model.system import LinearSystem
 from .fourier import time_grid
 from .harmonic import solve_harmonic_balance
 from .line_solver import LineSolver
-from .modal import STABILITY_TOL, modes_of, rigid_body_basis, state_matrix
+from .modal import modes_of, rigid_body_basis, state_matrix
 
 
 class NotConverged(RuntimeError):
@@ -182,7 +182,7 @@ def floquet_multipliers(system: LinearSystem, family: str, n_steps: int = 64) ->
         K, D = pm.stiffness_at((k + 0.5) * h)
         Phi = sla.expm(state_matrix(system.M, D, K) * h) @ Phi
     mu = np.linalg.eigvals(Phi)
-    n_zero = 2 * rigid_body_basis(system.M, system.K).shape[1]
+    n_zero = 2 * rigid_body_basis(system.M, system.K)[0].shape[1]
     if n_zero:
         mu = mu[np.argsort(np.abs(mu - 1.0))[n_zero:]]
     return mu, T
@@ -191,25 +191,25 @@ def floquet_multipliers(system: LinearSystem, family: str, n_steps: int = 64) ->
 def stability_report(system: LinearSystem) -> dict:
     """LTI eigenvalues of the paper's model and of the exact-mean model, and Floquet multipliers.
 
-    The verdict's tolerance is tied to the eigenvalue scale: growth is Re λ > STABILITY_TOL·max|λ|
-    (``growth_tolerance_1_s``), and a multiplier grows when |μ| > exp(that·T) for its family's
-    period T; rigid-body modes (zero roots, μ = 1) are counted apart, never as growth."""
+    The verdict's tolerance is tied to the eigenvalue scale (:mod:`.modal`): growth is Re λ above
+    GROWTH_REL·|λ| plus the round-off floor of the state matrix, and a multiplier grows when
+    |μ| > exp(floor·T) for its family's period T; rigid-body modes (zero roots, μ = 1) are counted
+    apart, never as growth."""
     lti = modes_of(system.M, system.D, system.K, system.dof_names)
     pm = PeriodicModel.of(system)
     mean = modes_of(system.M, pm.Dbar, pm.Kbar, system.dof_names)
-    tol = max(lti.growth_tolerance_1_s, mean.growth_tolerance_1_s)
+    floor = max(lti.growth_floor_1_s, mean.growth_floor_1_s)
     out = {"lti_max_real_1_s": _max_real(lti), "exact_mean_max_real_1_s": _max_real(mean),
-           "growth_tolerance_1_s": tol, "rigid_body_modes": lti.n_rigid,
+           "growth_floor_1_s": floor, "rigid_body_modes": lti.n_rigid,
            "lti_unstable": lti.unstable, "exact_mean_unstable": mean.unstable,
            "floquet_max_abs": {}, "floquet_limit": {}}
     for fam in ("differential_mesh", "encased_mesh", "carrier_bearings"):
         mu, T = floquet_multipliers(system, fam)
         out["floquet_max_abs"][fam] = float(np.abs(mu).max()) if mu.size else None
-        out["floquet_limit"][fam] = math.exp(tol * T) if mu.size else None
+        out["floquet_limit"][fam] = math.exp(floor * T) if mu.size else None
     out["stable"] = (not lti.unstable and not mean.unstable and
                      all(v is None or v <= out["floquet_limit"][f] for f, v in out["floquet_max_abs"].items()))
-    out["tolerance_rule"] = (f"growth: Re λ > {STABILITY_TOL:g}·max|λ| = {tol:.3g} 1/s; a multiplier "
-                             f"|μ| > exp({tol:.3g}·T); rigid-body zeros (μ = 1) excluded")
+    out["tolerance_rule"] = f"{lti.growth_rule}; a multiplier grows when |μ| > exp({floor:.2g}·T)"
     return out
 
 

@@ -13,42 +13,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..lines import Lines
-from ..response import Response
-from ..system import LinearSystem
+from ..model.lines import Lines
+from .response import Response
+from ..model.system import LinearSystem
 from .frame import FrameSolver
-
-
-class SingularSystemError(ValueError):
-    """The mean stiffness has a null space: some rigid-body motion is unrestrained."""
-
-
-def _check_regular(system: LinearSystem) -> None:
-    dc, _ = (system.forces + system.mesh_rhs_lines(None)).split_dc()
-    try:
-        q = np.linalg.solve(system.K, dc)
-        ok = np.linalg.norm(system.K @ q - dc) <= 1e-8 * max(np.linalg.norm(dc), 1e-30) and np.all(np.isfinite(q))
-    except np.linalg.LinAlgError:
-        ok = False
-    if not ok:
-        raise SingularSystemError("static solution: the mean stiffness matrix is singular (a rigid-body mode is not "
-                                  "restrained; check supports, bearings and the load-side torsional stiffness)")
-
-
-def static_state(system: LinearSystem, solver: FrameSolver | None = None) -> Lines:
-    """The response to the static loads (constant torques, weights — turning at fH in the carrier
-    frame —, centrifugal forces, position errors) with the mean mesh stiffness: lines at 0, fH, 2fH, ...
-    Its DC line is X̄ of Eq. 27.  With a constant bearing law this is ``K⁻¹F_DC`` plus the rotating-weight
-    line; with the exact law the carrier's weight reaches the case as the DC it is."""
-    _check_regular(system)
-    dc, _ = system.mesh_rhs_lines(None).split_dc()
-    F = system.forces + Lines.from_pairs([0.0], dc[None, :], (system.n,))
-    return (solver or FrameSolver(system)).solve(F)
-
-
-def static_solution(system: LinearSystem, solver: FrameSolver | None = None) -> np.ndarray:
-    """X̄ [m]: the DC line of :func:`static_state`."""
-    return static_state(system, solver).split_dc()[0]
+from .static import static_solution
 
 
 def excitation_lines(system: LinearSystem, q_static: np.ndarray) -> Lines:

@@ -2,7 +2,7 @@
 
 A fixed-frame film or spring on a carrier-frame body (the carrier's journals, the case-referenced
 support of the differential ring) has generalised matrices ``K̄ + Re Σ_h K_h e^{ihΩt}`` (h = 1, 2;
-:mod:`mbs.coupling`).  The response to a forcing line at ω then holds the sidebands ω + kΩ.  This
+:mod:`mbs.model.coupling`).  The response to a forcing line at ω then holds the sidebands ω + kΩ.  This
 module solves that exactly (to a stated truncation) for any set of forcing lines: it is the
 "H̄⁻¹" of the paper's method once the frame coupling is written physically, and it reduces to the
 plain line solve when the law is constant.
@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-from ..lines import Lines
+from ..model.lines import Lines
 from .line_solver import LineSolver
 
 K_START = 3

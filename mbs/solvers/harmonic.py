@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse.linalg as spla
 
-from ..lines import Lines
+from ..model.lines import Lines
 from .harmonic_preconditioner import FramePreconditioner
 
 KEY_DIGITS = 9

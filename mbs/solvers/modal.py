@@ -2,9 +2,11 @@
 
 Rigid-body (zero) modes are recognised, not left to round-off: a free rotation is a double zero of
 the state matrix (a Jordan pair), which LAPACK splits into two real roots of either sign at about
-√ε·max|λ|.  A root counts as zero when |λ| ≤ ``ZERO_TOL``·max|λ| *and* K has a null space (in the
-mass metric) to hold it; the null space gives the mode count and the freedoms each mode moves.
-Stability verdicts carry the tolerance ``STABILITY_TOL``·max|λ| on Re λ, stated in every report.
+√ε times the stiffness scale.  A root counts as zero when |λ| ≤ ``ZERO_TOL``·ω_K (ω_K = √ of the
+largest singular value of L⁻¹KL⁻ᵀ, M = LLᵀ: the stiffness scale, untouched by the fast damper roots)
+*and* K has a null space at that scale to hold it; the null space gives the mode count and the
+freedoms each mode moves.  Growth is judged against the round-off of the roots (``growth_tolerance``):
+Re λ > ``GROWTH_REL``·|λ| + ``GROWTH_FLOOR``·ε·‖A‖ (A the balanced state matrix), stated in every report.
 """
 from __future__ import annotations
 
@@ -16,13 +18,15 @@ from pathlib import Path
 import numpy as np
 import scipy.linalg as sla
 
-from ..system import LinearSystem
+from ..model.system import LinearSystem
 
-# |λ| ≤ ZERO_TOL·max|λ| is a zero root: 100× the √ε splitting of a double zero, and 1e-6 of the
-# fastest root is far below any physical mode of a gearbox (0.02 Hz at a 14 kHz top root)
+# |λ| ≤ ZERO_TOL·ω_K is a zero root: 1000× the √ε splitting of a double zero seen (6.1e-5 at ω_K 7.4e4
+# 1/s), and 1e-6 of the stiffness scale is far below any physical mode of a gearbox
 ZERO_TOL = 1e-6
-# Re λ > STABILITY_TOL·max|λ| is growth: ~10× the round-off of Re λ for a simple root (ε·‖A‖·κ)
-STABILITY_TOL = 1e-8
+# growth: Re λ above 1e-9 of the root's own magnitude plus 1000 round-off units of the state matrix
+# (room for a root condition number up to 1e3); the reduced default's floor is 1.4e-4 1/s
+GROWTH_REL = 1e-9
+GROWTH_FLOOR = 1e3
 
 
 @dataclass
@@ -39,7 +43,9 @@ class ModalResults:
     shapes : (n_dof, n_modes) complex displacement shapes, normalised to max |·| = 1
     dof_names : names of the rows of ``shapes``
     n_rigid : number of rigid-body modes (the dimension of K's null space)
-    scale_1_s : max|λ| [1/s], the scale of the zero and stability tolerances
+    stiffness_scale_1_s : ω_K [1/s], the scale of the zero-root tolerance
+    growth_floor_1_s : the absolute part of the growth tolerance [1/s] (GROWTH_FLOOR·ε·‖A‖)
+    rigid_roots : the roots taken as the rigid-body zeros (their round-off values) [1/s]
     """
 
     eigenvalues: np.ndarray
@@ -49,13 +55,14 @@ class ModalResults:
     shapes: np.ndarray
     dof_names: tuple
     n_rigid: int = 0
-    scale_1_s: float = 0.0
+    stiffness_scale_1_s: float = 0.0
+    growth_floor_1_s: float = 0.0
     rigid_roots: np.ndarray = field(default_factory=lambda: np.zeros(0, complex))
 
     @property
-    def growth_tolerance_1_s(self) -> float:
-        """Re λ above this is growth [1/s] (STABILITY_TOL·max|λ|)."""
-        return STABILITY_TOL * self.scale_1_s
+    def growth_rule(self) -> str:
+        return (f"Re λ > {GROWTH_REL:g}·|λ| + {self.growth_floor_1_s:.2g} 1/s ({GROWTH_FLOOR:g} round-off units "
+                "of the balanced state matrix); rigid-body zeros excluded")
 
     @property
     def rigid_body(self) -> np.ndarray:
@@ -66,7 +73,10 @@ class ModalResults:
     def unstable(self) -> list[dict]:
         """Modes with Re λ above the growth tolerance, named by their dominant DOF (never a rigid-body mode)."""
         out = []
-        for k in np.flatnonzero(self.eigenvalues.real > self.growth_tolerance_1_s):
+        lam = self.eigenvalues
+        grow = lam.real > GROWTH_REL * np.abs(lam) + self.growth_floor_1_s
+        grow[: self.n_rigid] = False
+        for k in np.flatnonzero(grow):
             out.append({"mode": int(k + 1), "eigenvalue_real_1_s": float(self.eigenvalues[k].real),
                         "frequency_Hz": float(self.natural_frequencies_Hz[k]),
                         "dominant_dofs": self.dominant_dofs(k)})
@@ -98,7 +108,7 @@ class ModalResults:
             amp = np.abs(self.shapes[:, k])
             moved = [self.dof_names[i] for i in np.argsort(amp)[::-1] if amp[i] >= 0.01]
             modes.append({"mode": int(k + 1), "moves": moved})
-        return {"count": self.n_rigid, "zero_tolerance_1_s": ZERO_TOL * self.scale_1_s,
+        return {"count": self.n_rigid, "zero_tolerance_1_s": ZERO_TOL * self.stiffness_scale_1_s,
                 "round_off_roots_1_s": [complex_pair(z) for z in self.rigid_roots], "modes": modes}
 
     def to_json(self, path: str | Path | None = None) -> dict:
@@ -110,7 +120,7 @@ class ModalResults:
             "eigenvalues_imag_rad_s": self.eigenvalues.imag.tolist(),
             "dominant_dofs": [self.dominant_dofs(k) for k in range(len(self.eigenvalues))],
             "unstable": self.unstable,
-            "growth_tolerance_1_s": self.growth_tolerance_1_s,
+            "growth_tolerance": {"relative": GROWTH_REL, "floor_1_s": self.growth_floor_1_s, "rule": self.growth_rule},
             "rigid_body_modes": self.rigid_body_modes(),
             "oscillatory_modes": (self.oscillatory + 1).tolist(),
             "overdamped_roots": [{"mode": int(k + 1), "decay_rate_1_s": float(-self.eigenvalues[k].real),
@@ -145,30 +155,39 @@ def state_matrix(M: np.ndarray, D: np.ndarray, K: np.ndarray) -> np.ndarray:
     return np.block([[np.zeros((n, n)), np.eye(n)], [-Minv_K, -Minv_D]])
 
 
-def rigid_body_basis(M: np.ndarray, K: np.ndarray) -> np.ndarray:
-    """(n, r) basis of K's null space, found in the mass metric (singular values of L⁻¹KL⁻ᵀ, M = LLᵀ,
-    at most ZERO_TOL² of the largest: the same ω-scale as the zero-root test), each column rotated onto
-    its own pivot DOF so that a mode reads as the freedom it moves."""
+def rigid_body_basis(M: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, float]:
+    """(n, r) basis of K's null space and the stiffness scale ω_K [1/s].
+
+    Found in the mass metric: singular values of L⁻¹KL⁻ᵀ (M = LLᵀ) at most ZERO_TOL² of the largest
+    (ω ≤ ZERO_TOL·ω_K, the zero-root test's scale); each column rotated onto its own pivot DOF so that a
+    mode reads as the freedom it moves."""
     L = np.linalg.cholesky(0.5 * (M + M.T))
     Kt = sla.solve_triangular(L, sla.solve_triangular(L, K.T, lower=True).T, lower=True)
     _, s, vh = np.linalg.svd(Kt)
-    r = int(np.sum(s <= ZERO_TOL ** 2 * max(s[0], 1e-300)))
+    omega_K = float(np.sqrt(s[0])) if s.size else 0.0
+    r = int(np.sum(s <= ZERO_TOL ** 2 * max(s[0], 1e-300))) if s.size else 0
     if r == 0:
-        return np.zeros((M.shape[0], 0))
+        return np.zeros((M.shape[0], 0)), omega_K
     V = sla.solve_triangular(L.T, vh[-r:].T, lower=False)           # v = L⁻ᵀ u
     _, _, piv = sla.qr(V.T, pivoting=True)
     V = V @ np.linalg.inv(V[piv[:r]])                               # V[pivots] = I
-    return V / np.abs(V).max(axis=0)
+    return V / np.abs(V).max(axis=0), omega_K
 
 
-def zero_roots(lam: np.ndarray, n_rigid: int) -> np.ndarray:
+def zero_roots(lam: np.ndarray, n_rigid: int, omega_K: float) -> np.ndarray:
     """Indices of the roots that are the rigid-body zeros: at most 2 per null vector of K (a Jordan pair
-    when no damper acts on that motion), the smallest ones with |λ| ≤ ZERO_TOL·max|λ|."""
+    when no damper acts on that motion), the smallest ones with |λ| ≤ ZERO_TOL·ω_K."""
     if n_rigid == 0 or not lam.size:
         return np.zeros(0, int)
     mag = np.abs(lam)
-    small = np.flatnonzero(mag <= ZERO_TOL * mag.max())
+    small = np.flatnonzero(mag <= ZERO_TOL * omega_K)
     return small[np.argsort(mag[small])][: 2 * n_rigid]
+
+
+def growth_floor(A: np.ndarray) -> float:
+    """GROWTH_FLOOR·ε·‖A‖_F of the balanced state matrix [1/s]: the absolute round-off level of its roots."""
+    Ab, _ = sla.matrix_balance(A)
+    return GROWTH_FLOOR * np.finfo(float).eps * float(np.linalg.norm(Ab))
 
 
 def run_modal(system: LinearSystem, damped: bool = True) -> ModalResults:
@@ -179,10 +198,10 @@ def run_modal(system: LinearSystem, damped: bool = True) -> ModalResults:
 
 def modes_of(M, D, K, dof_names) -> ModalResults:
     n = M.shape[0]
-    lam, vec = sla.eig(state_matrix(M, D, K))
-    scale = float(np.abs(lam).max()) if lam.size else 0.0
-    rigid = rigid_body_basis(M, K)
-    zero = zero_roots(lam, rigid.shape[1])
+    A = state_matrix(M, D, K)
+    lam, vec = sla.eig(A)
+    rigid, omega_K = rigid_body_basis(M, K)
+    zero = zero_roots(lam, rigid.shape[1], omega_K)
     rigid_roots = lam[zero]
     rest = np.setdiff1d(np.arange(lam.size), zero)
     lam, vec = lam[rest], vec[:n, rest]
@@ -201,16 +220,18 @@ def modes_of(M, D, K, dof_names) -> ModalResults:
     vec = np.hstack([rigid.astype(complex), vec])
     shapes = vec / np.maximum(np.abs(vec).max(axis=0), 1e-300)
     return ModalResults(lam, wn / (2 * math.pi), np.abs(lam.imag) / (2 * math.pi), zeta, shapes, tuple(dof_names),
-                        n_rigid=r, scale_1_s=scale, rigid_roots=rigid_roots)
+                        n_rigid=r, stiffness_scale_1_s=omega_K, growth_floor_1_s=growth_floor(A),
+                        rigid_roots=rigid_roots)
 
 
 def growing_roots(M, D, K) -> tuple[np.ndarray, float]:
     """Eigenvalues (no vectors, ~3× cheaper) whose real part exceeds the growth tolerance, rigid-body
-    zeros excluded; and that tolerance [1/s]."""
-    lam = sla.eigvals(state_matrix(M, D, K))
-    tol = STABILITY_TOL * float(np.abs(lam).max()) if lam.size else 0.0
-    grow = lam.real > tol
+    zeros excluded; and the tolerance's floor [1/s]."""
+    A = state_matrix(M, D, K)
+    lam = sla.eigvals(A)
+    floor = growth_floor(A)
+    grow = lam.real > GROWTH_REL * np.abs(lam) + floor
     if np.any(grow):
-        zero = zero_roots(lam, rigid_body_basis(M, K).shape[1])
-        grow[zero] = False
-    return lam[grow], tol
+        rigid, omega_K = rigid_body_basis(M, K)
+        grow[zero_roots(lam, rigid.shape[1], omega_K)] = False
+    return lam[grow], floor

@@ -3,7 +3,7 @@
 The model is built from the linear system's own coupling data (:mod:`.inertial`, built into
 Exudyn by :mod:`.exudyn_model`), integrated with the implicit generalized-α method at a fixed
 step, and its inertial histories are converted back to the linear model's DOFs and frames, so
-the one results path (:mod:`mbs.results`) applies.
+the one results path (:mod:`mbs.post.results`) applies.
 
 What differs from the Fourier solver (on purpose: that is what the cross-check measures)
   * ``ΔK_m(t)·ΔX(t)`` is kept (the linear periodically time-varying problem, not Eq. 27);
@@ -48,13 +48,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..lines import Lines
-from ..response import Response
-from ..results import Results, coupling_forces
-from ..system import LinearSystem
+from ..model.lines import Lines
+from .response import Response, coupling_forces
+from ..model.system import LinearSystem
 from .exact import solve_periodic
 from .exudyn_model import build_exudyn, read_sensors, simulation_settings, solve_chunk
-from .fourier import excitation_lines, frequency_response, static_solution
+from .fourier import excitation_lines, frequency_response
+from .static import static_solution
 from .inertial import InertialModel, build_inertial_model
 from .modal import run_modal
 
@@ -119,12 +119,6 @@ def _f_ref(system: LinearSystem) -> float:
     if f <= 0:
         f = max(abs(system.Omega) / (2 * math.pi), 1.0)
     return f
-
-
-def transient_results(resp: Response, config: dict | None = None):
-    """:class:`mbs.results.Results` of a transient run: the one results path (the response carries the
-    kinematic time and the carrier angle of a run-up, so nothing is patched afterwards)."""
-    return Results.from_response(resp, config)
 
 
 def _initial_state(system: LinearSystem, model: InertialModel, opts: TransientOptions):

@@ -10,7 +10,7 @@ import math
 import numpy as np
 from scipy.sparse import coo_matrix
 
-from mbs.lines import Lines
+from mbs.model.lines import Lines
 from mbs.solvers.exact import PeriodicModel
 
 

@@ -31,9 +31,9 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import numpy as np  # noqa: E402
 
 from mbs import api  # noqa: E402
-from mbs.config import loads  # noqa: E402
-from mbs.response import Response  # noqa: E402
-from mbs.results import Results  # noqa: E402
+from mbs.model.config import loads  # noqa: E402
+from mbs.solvers.response import Response  # noqa: E402
+from mbs.post.results import Results  # noqa: E402
 from mbs.solvers.exact import solve_periodic  # noqa: E402
 
 

@@ -18,8 +18,9 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from mbs import api
-from mbs.config import loads
-from mbs.solvers.fourier import excitation_lines, frequency_response, static_solution
+from mbs.model.config import loads
+from mbs.solvers.fourier import excitation_lines, frequency_response
+from mbs.solvers.static import static_solution
 from mbs.solvers.modal import run_modal
 
 

@@ -56,11 +56,11 @@ def cpu_s() -> float:
 
 def direct_baseline(study, n: int, seed: int):
     """Median seconds per direct solve and the outputs of n samples (chunk 0 of the seed's stream)."""
-    from mbs.config import from_dict
-    from mbs.montecarlo.responses import build_at_loads, solve
-    from mbs.montecarlo.runner import prepare
-    from mbs.montecarlo.variables import draw, sample_table
-    from mbs.results import Results
+    from mbs.model.config import from_dict
+    from mbs.studies.montecarlo.responses import build_at_loads, solve
+    from mbs.studies.montecarlo.runner import prepare
+    from mbs.studies.montecarlo.variables import draw, sample_table
+    from mbs.post.results import Results
     prep = prepare(study)
     inputs = draw(prep["variables"], seed, 0, min(study.chunk, study.samples))[0][:n]   # the run's first samples
     times, rows = [], []
@@ -85,9 +85,9 @@ def main():
     a = ap.parse_args()
     from threadpoolctl import threadpool_limits
     threadpool_limits(1)
-    from mbs.montecarlo import load_study, run_montecarlo
-    from mbs.montecarlo.report import series
-    from mbs.sweep.executors import make_executor
+    from mbs.studies.montecarlo import load_study, run_montecarlo
+    from mbs.studies.montecarlo.report import series
+    from mbs.studies.sweep.executors import make_executor
     study = load_study(a.study)
     print(f"load average before: {load()}")
     t_direct, rows = direct_baseline(study, a.direct, study.seed)

@@ -2,9 +2,9 @@
 
     python tests/benchmarks/bench_optimize.py [--study PATH] [--serial] [--no-replay]
 
-1. Baseline measured in the same run: the sweep worker's time per case (``mbs.sweep.worker.run_case``:
+1. Baseline measured in the same run: the sweep worker's time per case (``mbs.studies.sweep.worker.run_case``:
    iterated film loads, stability, Fourier steady state, summary) and the design evaluator's
-   (``mbs.design.evaluate.evaluate_design``: film loads of the study, damped modes, the same steady
+   (``mbs.studies.optimize.evaluate.evaluate_design``: film loads of the study, damped modes, the same steady
    state and summary), medians over three cases of sweeps/paper_isolator_count.toml, and their ratio.
 2. The example study (studies/optimize_isolators.toml: 6 generations x 16 designs, the 28 points of
    the paper's two sweeps as references, 3 design reports) from an empty store on the LocalCluster
@@ -51,12 +51,12 @@ def cpu_s() -> float:
 
 
 def per_case(study):
-    from mbs.design.optimizer import Evaluations
-    from mbs.design.evaluate import evaluate_design
-    from mbs.design.runner import nominal
-    from mbs.sweep import generate_cases, load_spec
-    from mbs.sweep.store import ResultStore
-    from mbs.sweep.worker import run_case
+    from mbs.studies.optimize.optimizer import Evaluations
+    from mbs.studies.optimize.evaluate import evaluate_design
+    from mbs.studies.optimize.runner import nominal
+    from mbs.studies.sweep import generate_cases, load_spec
+    from mbs.studies.sweep.store import ResultStore
+    from mbs.studies.sweep.worker import run_case
     cases = generate_cases(load_spec(ROOT / "sweeps" / "paper_isolator_count.toml"))[::6][:3]
     run_case(cases[0].job())                                   # warm the caches (shells, imports)
     sweep = [run_case(c.job())[0]["elapsed_s"] for c in cases]
@@ -70,10 +70,10 @@ def per_case(study):
 
 
 def run_study(study_path: Path, out: Path, serial: bool):
-    from mbs.design.report import write
-    from mbs.design.runner import run_optimize
-    from mbs.design.study import load_study
-    from mbs.sweep.executors import make_executor
+    from mbs.studies.optimize.report import write
+    from mbs.studies.optimize.runner import run_optimize
+    from mbs.studies.optimize.study import load_study
+    from mbs.studies.sweep.executors import make_executor
     st = load_study(study_path)
     t0, c0 = time.perf_counter(), cpu_s()
     ex = make_executor(serial=serial)
@@ -94,7 +94,7 @@ def main():
     a = ap.parse_args()
     from threadpoolctl import threadpool_limits
     threadpool_limits(1)
-    from mbs.design.study import load_study
+    from mbs.studies.optimize.study import load_study
     print(f"load average before: {load()}")
     t_sweep, t_design = per_case(load_study(a.study))
     print(f"per case (medians of 3): sweep worker {t_sweep:.2f} s, design evaluator {t_design:.2f} s "

@@ -52,8 +52,8 @@ def median_s(fn, repeat: int) -> float:
 
 def per_case(case: str, coarse: bool, repeat: int):
     from mbs import api
-    from mbs.config import from_dict
-    from mbs.sweep import generate_cases, loads_spec
+    from mbs.model.config import from_dict
+    from mbs.studies.sweep import generate_cases, loads_spec
     specs = {n: loads_spec(sweep_text(n, case, coarse)) for n in SWEEPS}
     cases = [c for s in specs.values() for c in generate_cases(s)]
     t = time.perf_counter()
@@ -69,7 +69,7 @@ def per_case(case: str, coarse: bool, repeat: int):
     tag = "level-2 isolator assembly + reduction" if case == "reduced" else "rigid case: nothing to assemble"
     print(f"case change (api.load_case, {tag}): median {1e3 * statistics.median(changes):.2f} ms, "
           f"max {1e3 * max(changes):.2f} ms over {len(cfgs)} isolator cases (target <= 100 ms)")
-    from mbs.sweep.worker import run_case
+    from mbs.studies.sweep.worker import run_case
     whole = []
     for c in cases[:: max(1, len(cases) // 3)][:3]:
         t = time.perf_counter()
@@ -128,7 +128,7 @@ def main():
         except ImportError:
             case = "rigid"
             print("reduced_case.default_case is not available: benchmarking the rigid-case limit")
-    from mbs.sweep.executors import machine_cores
+    from mbs.studies.sweep.executors import machine_cores
     print(f"case model: {case}; settings: {'coarse (50 periods, short theory)' if a.coarse else 'default (paper)'}; "
           f"{machine_cores()} cores")
     per_case(case, a.coarse, a.case_repeat)

@@ -84,7 +84,7 @@ import numpy as np  # noqa: E402
 from scipy.integrate import solve_ivp  # noqa: E402
 
 from mbs import api  # noqa: E402
-from mbs.config import loads  # noqa: E402
+from mbs.model.config import loads  # noqa: E402
 from mbs.solvers.exudyn_model import build_exudyn, simulation_settings, solve_chunk  # noqa: E402
 from mbs.solvers.inertial import build_inertial_model  # noqa: E402
 from mbs.solvers.transient import TransientOptions, _initial_state  # noqa: E402

@@ -6,7 +6,7 @@ import math
 import numpy as np
 
 from gearbox_base.frames import rot
-from ...system import LinearSystem
+from ...model.system import LinearSystem
 from .layout import CoordLayout, Element, elements, layout
 from .model import InertialModel
 
@@ -109,7 +109,7 @@ def _applied_forces(system: LinearSystem, lay: CoordLayout) -> tuple[np.ndarray,
         g = next(gr for gr in lay.groups if gr[0] == ld.body)
         Fe[g[2][-1]] += ld.torque
     if not tr.centrifugal:
-        # the linear model leaves the centrifugal force out (literature form, mbs.lumped): the inertial
+        # the linear model leaves the centrifugal force out (literature form, mbs.model.lumped): the inertial
         # dynamics produce it, so cancel it here to integrate the same equations
         for b in tr.bodies:
             if b.frame == "carrier" and b.translation and np.any(b.center):

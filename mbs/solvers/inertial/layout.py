@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...system import LinearSystem
+from ...model.system import LinearSystem
 
 
 def nominal_speeds(train) -> dict[str, float]:

@@ -7,7 +7,7 @@ absolute rotation angle; torsion-only bodies ``(φ)``; translation-only
 ``(X, Y)``; then the case DOFs unchanged.  Nothing rotates the coordinates:
 the carrier angle grows as Ωt + θ_c and the differential planets orbit.
 
-The linear model's coordinates (:mod:`mbs.model`) are recovered by
+The linear model's coordinates (:mod:`mbs.model.elements`) are recovered by
 ``q = A(s)·(qe − qe_nom(s))``: ``x = r_ref·(φ − ω_abs·s)`` and
 ``[H, V] = R(axis_angle + Ω_b·s)ᵀ·(d − d_nom)``, with ``Ω_b = Ω`` for
 carrier-frame bodies (0 otherwise), ``d_nom = R(Ω_b s)c − c`` the nominal orbit
@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ...system import LinearSystem
+from ...model.system import LinearSystem
 from .batched import BatchedOperator
 from .layout import CoordLayout
 
