@@ -85,7 +85,7 @@ def shells_for_mesh(mesh: FEMesh, layout: Layout, cutoff_Hz: float = DEFAULT_CUT
                 continue
             try:
                 case = TwinLayerCase.load(g)
-                if case.content_hash == key:
+                if case.content_hash == key and None not in (case.inner.mass_kg, case.outer.mass_kg):
                     _memo[key] = case
                     return case
             except Exception:

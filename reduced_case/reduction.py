@@ -60,21 +60,25 @@ class ReducedBody:
     # (3, n): resultant of the body's inertia forces per unit acceleration, global X, Y, Z:
     # sum over the nodes of (M V q'')_d -- the body's momentum rows (the force-summation recovery)
     inertia: np.ndarray | None = None
+    # total mass of the body [kg], every node counted (fixed ones too): the weight it puts on its supports
+    mass_kg: float | None = None
 
     def arrays(self, prefix: str) -> dict:
         out = {f"{prefix}M": self.M, f"{prefix}K": self.K, f"{prefix}S": self.S,
                f"{prefix}sizes": np.array([self.n_master_dof, self.n_modes, self.n_attach]),
                f"{prefix}freqs": self.mode_freqs_Hz, f"{prefix}master_names": np.array(self.master_names, dtype=str),
                f"{prefix}master_xyz": np.asarray(self.master_xyz, float).reshape(-1, 3)}
-        for k in ("foundation_K", "foundation_M", "inertia"):
+        for k in ("foundation_K", "foundation_M", "inertia", "mass_kg"):
             if getattr(self, k) is not None:
-                out[f"{prefix}{k}"] = getattr(self, k)
+                out[f"{prefix}{k}"] = np.asarray(getattr(self, k))
         return out
 
     @classmethod
     def from_arrays(cls, d, prefix: str) -> "ReducedBody":
         nb, nm, na = (int(v) for v in d[f"{prefix}sizes"])
         fnd = {k: d[f"{prefix}{k}"] for k in ("foundation_K", "foundation_M", "inertia") if f"{prefix}{k}" in d}
+        if f"{prefix}mass_kg" in d:
+            fnd["mass_kg"] = float(d[f"{prefix}mass_kg"])
         return cls(M=d[f"{prefix}M"], K=d[f"{prefix}K"], S=d[f"{prefix}S"], n_master_dof=nb, n_modes=nm,
                    n_attach=na, mode_freqs_Hz=d[f"{prefix}freqs"],
                    master_names=tuple(str(s) for s in d[f"{prefix}master_names"]), master_xyz=d[f"{prefix}master_xyz"],
@@ -173,7 +177,7 @@ def _craig_bampton(K: sp.csr_matrix, M: sp.csr_matrix, nodes: np.ndarray, master
                      master_xyz=np.array([m.xyz for m in masters]).reshape(-1, 3), timings=tm,
                      basis=V, interior=part.interior if keep_basis else None,
                      slave_maps=part.slave_maps if keep_basis else None, foundation_K=FK, foundation_M=FM,
-                     inertia=inertia)
+                     inertia=inertia, mass_kg=part.mass_kg)
     if full_matrices:
         return rb, part.full
     return rb
@@ -196,6 +200,7 @@ class _Partition:
     support_rows: tuple | None      # (K, M) force-ON-the-supports rows, bodies with fixed DOFs
     inertia_rows: sp.csc_matrix
     full: tuple | None              # the unreduced master-level (K, M), with full_matrices
+    mass_kg: float = 0.0            # total mass (rᵀ M r for a unit translation r, every node) [kg]
 
 
 def _partition(K, M, nodes, masters, fixed_nodes, name: str, full_matrices: bool) -> _Partition:
@@ -238,7 +243,9 @@ def _partition(K, M, nodes, masters, fixed_nodes, name: str, full_matrices: bool
                     sp.bmat([[sp.csr_matrix(M_ss), sp.csr_matrix(M_is).T], [sp.csr_matrix(M_is), M_ii]], format="csr"))
         else:
             full = (K_ii, M_ii)
-    return _Partition(interior, nb, slave_maps, K_ii, M_ii, K_is, M_is, K_ss, M_ss, support_rows, inertia_rows, full)
+    mass = float(inertia_rows[1][:, 1::3].sum())       # Σ_ij M[3i+1, 3j+1]: the Y translation's mass
+    return _Partition(interior, nb, slave_maps, K_ii, M_ii, K_is, M_is, K_ss, M_ss, support_rows, inertia_rows,
+                      full, mass)
 
 
 def _factorise(part: _Partition, name: str, tm: dict, progress) -> SPDSolver:

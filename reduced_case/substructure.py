@@ -121,6 +121,7 @@ class TwinLayerCase:
         inner = dataclasses.replace(self.inner, M=self.inner.M * scale,
                                     inertia=None if self.inner.inertia is None else self.inner.inertia * scale,
                                     foundation_M=None if self.inner.foundation_M is None else self.inner.foundation_M * scale,
+                                    mass_kg=None if self.inner.mass_kg is None else self.inner.mass_kg * scale,
                                     mode_freqs_Hz=self.inner.mode_freqs_Hz / np.sqrt(scale))
         prov = dict(self.provenance, inner_shell_mass_scale=float(scale))
         h = hashlib.sha256(f"{self.content_hash}|inner_mass*{scale!r}".encode()).hexdigest()
@@ -256,5 +257,9 @@ class TwinLayerCase:
                          fixed_interface_modes_Hz=fr_fixed.tolist(), level2_s=time.perf_counter() - t0))
         key = dict(iso=iso.key(), fc=fc, red=reduction, zeta=self.zeta, damper_modes=bool(damper_modes), foundation=foundation)
         h = hashlib.sha256((self.content_hash + json.dumps(key, sort_keys=True)).encode()).hexdigest()
+        masses = (self.inner.mass_kg, self.outer.mass_kg)
+        if None not in masses:
+            prov["shell_masses_kg"] = {"inner": float(masses[0]), "outer": float(masses[1])}
         return CaseSuperelement(tuple(names), Mf, Kf, Cf, tuple(self.layout.master_names), np.asarray(self.layout.master_xyz),
-                                freqs, h, prov, foundation_K=fK, foundation_C=fC, foundation_M=fM)
+                                freqs, h, prov, foundation_K=fK, foundation_C=fC, foundation_M=fM,
+                                inertia=rec["inertia"], mass_kg=None if None in masses else float(sum(masses)))

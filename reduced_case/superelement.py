@@ -14,7 +14,8 @@ File format (``.npz``, written atomically): arrays ``dof_names`` (str), ``M``,
 ``K``, ``C`` (dense, n×n), ``master_names`` (str), ``master_xyz`` (m, k×3),
 ``frequencies_Hz`` (fixed-feet natural frequencies of the reduced model),
 ``content_hash`` (str) and ``provenance`` (JSON str), and, when the case has them, the
-foundation-force recovery rows ``foundation_K``, ``foundation_C``, ``foundation_M`` (3×n).
+foundation-force recovery rows ``foundation_K``, ``foundation_C``, ``foundation_M`` (3×n) and the
+case's own weight: ``inertia`` (3×n) and ``mass_kg``.
 
 Foundation force: the total force the case exerts ON the foundation through its fixed feet
 (bolt holes), global X, Y, Z [N]::
@@ -86,6 +87,11 @@ class CaseSuperelement:
     foundation_K: np.ndarray | None = None
     foundation_C: np.ndarray | None = None
     foundation_M: np.ndarray | None = None
+    # The case's own weight: ``inertia`` (3 × n_dof) are the resultants of its inertia forces per unit
+    # acceleration of each coordinate (Σ over the FE nodes of (M V)_d, global X, Y, Z), so its weight on
+    # its coordinates is −g·inertia[Y]; ``mass_kg`` is the shells' total mass, feet included [kg].
+    inertia: np.ndarray | None = None
+    mass_kg: float | None = None
 
     def __post_init__(self):
         n = len(self.dof_names)
@@ -98,9 +104,33 @@ class CaseSuperelement:
         given = [k for k in ("foundation_K", "foundation_C", "foundation_M") if getattr(self, k) is not None]
         if given and len(given) != 3:
             raise ValueError("CaseSuperelement: foundation_K, foundation_C and foundation_M go together")
-        for name in given:
+        for name in given + (["inertia"] if self.inertia is not None else []):
             if np.shape(getattr(self, name)) != (3, n):
                 raise ValueError(f"CaseSuperelement.{name}: shape {np.shape(getattr(self, name))} is not (3, {n})")
+        if (self.inertia is None) != (self.mass_kg is None):
+            raise ValueError("CaseSuperelement: inertia and mass_kg go together (the case's weight)")
+        if self.mass_kg is not None and not (np.isfinite(self.mass_kg) and self.mass_kg > 0):
+            raise ValueError(f"CaseSuperelement.mass_kg: {self.mass_kg} is not a positive mass")
+
+    @property
+    def has_weight(self) -> bool:
+        """Whether the file carries the case's own weight (``inertia`` and ``mass_kg``)."""
+        return self.inertia is not None
+
+    def gravity_load(self, g: float) -> np.ndarray:
+        """(n_dof,) the case's weight on its coordinates under gravity ``g`` [m/s²] along −Y [N]."""
+        return -g * self.inertia[1] if self.has_weight else np.zeros(self.n_dof)
+
+    def foundation_weight_offset(self, g: float) -> np.ndarray:
+        """(3,) what the foundation recovery rows miss of the case's own weight [N], global X, Y, Z.
+
+        The recovery is linear in the coordinates and exact for loads at the masters; the weight is
+        distributed (and part of it sits on the feet themselves): the foundation carries all of it,
+        −g·mass_kg along Y, of which the rows recover ``foundation_K·K⁻¹·gravity_load``."""
+        if not self.has_weight or self.foundation_K is None or g == 0:
+            return np.zeros(3)
+        q = np.linalg.solve(self.K, self.gravity_load(g))
+        return np.array([0.0, -g * self.mass_kg, 0.0]) - self.foundation_K @ q
 
     @property
     def n_dof(self) -> int:
@@ -126,8 +156,9 @@ class CaseSuperelement:
                 frequencies_Hz=np.asarray(self.frequencies_Hz, float),
                 content_hash=np.array(self.content_hash),
                 provenance=np.array(json.dumps(self.provenance)),
-                **{k: getattr(self, k) for k in ("foundation_K", "foundation_C", "foundation_M")
+                **{k: getattr(self, k) for k in ("foundation_K", "foundation_C", "foundation_M", "inertia")
                    if getattr(self, k) is not None},
+                **({"mass_kg": np.asarray(self.mass_kg)} if self.mass_kg is not None else {}),
             )
         return path
 
@@ -146,7 +177,9 @@ class CaseSuperelement:
         if len(masters):
             xyz = check_matrix(xyz, "master_xyz", (len(masters), 3), field, name)
         found = {k: check_matrix(d[k], k, (3, n), field, name)
-                 for k in ("foundation_K", "foundation_C", "foundation_M") if k in d}
+                 for k in ("foundation_K", "foundation_C", "foundation_M", "inertia") if k in d}
+        if "mass_kg" in d:
+            found["mass_kg"] = float(np.asarray(d["mass_kg"]))
         freqs = d.get("frequencies_Hz")
         try:
             prov = json.loads(str(d["provenance"])) if "provenance" in d else {}

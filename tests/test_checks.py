@@ -109,7 +109,7 @@ def test_cli_check_writes_json_and_exits_by_result(tmp_path):
     assert r.exit_code == 0, r.output
     data = json.loads((tmp_path / "ok" / "check.json").read_text())
     assert {"name", "residual", "tolerance", "passed"} <= set(data[0])
-    assert all(d["passed"] for d in data) and "12 of 12 checks pass" in r.output
+    assert all(d["passed"] for d in data) and "13 of 13 checks pass" in r.output
     (tmp_path / "g.toml").write_text('[coupling]\nsupport_reference = "ground"\n')
     r = CliRunner().invoke(app, ["check", str(tmp_path / "g.toml"), "--out", str(tmp_path / "bad")])
     assert r.exit_code == 1

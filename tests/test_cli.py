@@ -34,9 +34,37 @@ def test_run_writes_documented_schema(run_dir):
         lsc = s["lsc"][st]
         assert len(lsc["external"]) == n and len(lsc["internal"]) == n
         assert lsc["B"] == pytest.approx(max(lsc["external"] + lsc["internal"]))
-        assert lsc["B"] >= 1.0
     for f in ("bearing_output.png", "bearing_planet_enc_1.png", "lsc_differential.png", "lsc_encased.png"):
         assert (run_dir / f).stat().st_size > 10_000
+
+
+def _lsc_by_hand(P, t, f_mesh):
+    """Eq. 28-30 written out with loops (period by period, planet by planet): the planets' LSC."""
+    n_periods = int(np.floor((t[-1] - t[0]) * f_mesh + 1e-9))
+    lsc = np.ones(len(P))
+    for k in range(n_periods):
+        inside = (t - t[0] >= k / f_mesh - 1e-12) & (t - t[0] < (k + 1) / f_mesh - 1e-12)
+        peaks = [max(P[i][inside]) for i in range(len(P))]
+        for i in range(len(P)):
+            lsc[i] = max(lsc[i], abs(len(P) * peaks[i] / sum(peaks) - 1.0) + 1.0)
+    return lsc
+
+
+def test_lsc_equals_eq28_by_hand_from_the_stored_mesh_forces(run_dir):
+    """B − 1 of each stage, recomputed from results.nc's mesh-force histories by a loop over periods,
+    equals the summary's to 1e-9 of B − 1 (not of B: B − 1 is the quantity, ~3e-3 here)."""
+    s = json.loads((run_dir / "summary.json").read_text())
+    ds = xr.open_dataset(run_dir / "results.nc", engine="h5netcdf")
+    t = ds["time"].values
+    for st, tag, f in (("differential", "p", s["frequencies_Hz"]["f1"]), ("encased", "m", s["frequencies_Hz"]["f2"])):
+        B = 1.0
+        for kind, lead in (("external", "s"), ("internal", "r")):
+            names = sorted(m for m in ds["mesh"].values if m.startswith(lead + tag))
+            got = _lsc_by_hand(ds["mesh_force"].sel(mesh=names).values, t, f)
+            np.testing.assert_allclose(got - 1, np.array(s["lsc"][st][kind]) - 1, rtol=1e-9, atol=0)
+            B = max(B, got.max())
+        assert B - 1 == pytest.approx(s["lsc"][st]["B"] - 1, rel=1e-9) and B - 1 > 1e-4
+    ds.close()
 
 
 def test_results_netcdf_has_units_and_provenance(run_dir):

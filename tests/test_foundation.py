@@ -1,4 +1,4 @@
-"""Force transmitted to the foundation: static equilibrium and the rigid-case transmissibility."""
+"""Force transmitted to the foundation: static equilibrium, and the rigid case against Newton's law of the train."""
 import numpy as np
 import pytest
 
@@ -34,22 +34,46 @@ harmonics = 0
     assert np.ptp(Fp[1]) > 0.05 * weight
 
 
-def test_rigid_case_transmits_everything():
+def _train_momentum_rate(resp) -> np.ndarray:
+    """Σ m·a over the train's translating bodies, global (Z, Y) [N], from the response's own DOF histories:
+    a carrier-frame body's inertial acceleration is R(φ)[R_a(ẍ + 2ΩJẋ − Ω²x) − Ω²c] (its DOF axes R_a)."""
+    from gearbox_base.frames import J2, rot
+    system, W = resp.system, resp.system.Omega
+    total = np.zeros((2, len(resp.t)))
+    for b in system.train.bodies:
+        if not b.translation:
+            continue
+        rows = np.zeros((2, system.n))
+        rows[0, system.index(f"{b.name}.H")] = rows[1, system.index(f"{b.name}.V")] = 1.0
+        x, v, a = (rot(b.axis_angle) @ resp.project(rows, k) for k in (0, 1, 2))
+        if b.frame == "carrier":
+            rel = a + 2 * W * (J2 @ v) - W ** 2 * (x + np.asarray(b.center, float)[:, None])
+            cs, sn = np.cos(resp.phi), np.sin(resp.phi)
+            a = np.vstack([cs * rel[0] - sn * rel[1], sn * rel[0] + cs * rel[1]])
+        total += b.mass * a
+    return total
+
+
+def test_rigid_case_foundation_force_is_newtons_law_of_the_train():
+    """Rigid case: everything the train does not keep in its own momentum goes to the foundation,
+    F = W − Σ m·a (the elements' forces and the Fourier lines are not used to form the right side), at
+    every instant of the window; its dynamic part is what the bearings put into the (rigid) case."""
     r = api.run(loads(RIGID + "[solver]\nn_mesh_periods = 100\n"))
-    s = r.summary()
-    assert s["transmissibility"]["bearings_to_foundation_rms_dynamic"] == pytest.approx(1.0, rel=1e-12)
-    assert s["foundation_force_N"]["rms_resultant"] > 0
+    W = sum(b.mass for b in r.response.system.train.bodies if b.translation) * r.response.system.train.gravity
+    expected = np.array([[0.0], [-W]]) - _train_momentum_rate(r.response)
+    scale = np.abs(r.foundation - r.foundation.mean(axis=1, keepdims=True)).max()
+    assert np.abs(r.foundation - expected).max() < 1e-6 * scale
+    assert scale > 100.0                                          # a dynamic force, not a static one
 
 
 def test_reduced_case_reports_the_foundation_force():
     """Default reduced twin-layer case (cached after its first reduction, ~1-2 min cold): the superelement
     carries the foundation-force recovery, so the summary reports the force on the foundation.
 
-    * Static state (over one carrier revolution, its mean): the case superelement carries no weight of its
-      own, so it is in equilibrium under the bearing and support forces; the force on the foundation (feet
-      + elements to ground) equals the force entering the support structure to 1e-6, and its vertical part
-      is the weight of every translating member of the train (1e-6): with the exact bearing law the
-      carrier-frame members' weight reaches the foundation as the constant force it is.
+    * Static state (over one carrier revolution, its mean): the force on the foundation (feet + elements to
+      ground) is the force entering the support structure plus the case's own weight, straight down (1e-6):
+      with the exact bearing law the carrier-frame members' weight reaches the foundation as the constant
+      force it is, and the shells' weight reaches it through the isolators and the feet.
     * Dynamic: the isolators transmit less than the rigid case (transmissibility 1)."""
     from mbs.post.results import foundation_force
     from mbs.solvers.static import static_response
@@ -64,7 +88,10 @@ def test_reduced_case_reports_the_foundation_force():
     T = s["transmissibility"]["bearings_to_foundation_rms_dynamic"]
     assert np.isfinite(T) and 0 < T < 1
     F, entering, _ = foundation_force(static_response(system))
-    weight = sum(b.mass for b in system.train.bodies if b.translation) * cfg.operating.gravity
-    np.testing.assert_allclose(F.mean(axis=1), entering.mean(axis=1), rtol=0, atol=1e-6 * weight)
-    assert F[1].mean() == pytest.approx(-weight, rel=1e-6)
+    g = cfg.operating.gravity
+    weight = sum(b.mass for b in system.train.bodies if b.translation) * g
+    shells = case.mass_kg * g
+    np.testing.assert_allclose(F.mean(axis=1), entering.mean(axis=1) + [0.0, -shells], rtol=0, atol=1e-6 * weight)
+    assert entering[1].mean() == pytest.approx(-weight, rel=1e-6)
+    assert F[1].mean() == pytest.approx(-(weight + shells), rel=1e-6)
     assert abs(F[0].mean()) < 1e-6 * weight

@@ -17,6 +17,8 @@ model satisfies to round-off, whatever its parameters.
 * ``static.weight_on_supports`` — the mean force of the train on the case and ground is its weight,
   straight down (relative to the sum of the magnitudes that cancel in it).  ``static.planet_bearings`` — each planet bearing's static load (by the bearing law,
   as the results report it) equals the planet's mesh reactions plus its weight / centrifugal force.
+* ``statics.foundation_weight`` — the foundation's static force is the weight of everything the model
+  holds (train bodies, the floating members their chains carry, the case's shells), from the masses.
 * ``mass.symmetric``, ``mass.positive_definite``.
 """
 from __future__ import annotations
@@ -29,6 +31,8 @@ from pathlib import Path
 import numpy as np
 
 from gearbox_base.frames import rot
+from ..model.train import FLOATING_CHAINS
+from ..post.results import foundation_force
 from ..solvers.response import coupling_forces
 from ..solvers.static import static_element_loads, static_response
 
@@ -185,7 +189,7 @@ def static_checks(system) -> list[Check]:
         return []
     F, resp, P = _mean_fixed_forces(system)
     g = tr.gravity
-    weight = sum(b.mass for b in tr.bodies if b.translation) * g
+    weight = sum(b.mass for b in tr.bodies if b.translation) * g      # the train's own (carried members included)
     external = [c for c in system.couplings if c.reference in ("case", "ground")]
     out = []
     # the train's force on its supports: its weight, straight down (mean over a revolution)
@@ -222,7 +226,73 @@ def static_checks(system) -> list[Check]:
                           f"case reaction {T_case:.9g} N·m, kinematic {-T_applied:.9g} N·m = T_out − T_in "
                           f"(+ drive line and centripetal shares {expected + T_applied:.3g} N·m)"))
     out.append(_planet_check(system, P, resp.q_static))
+    out.append(_foundation_weight_check(system, resp, F))
     return out
+
+
+def total_weight(system) -> tuple[float, str]:
+    """(weight [N], what it counts) of everything the model holds, from its mass matrix: the train's
+    translational masses (rᵀMr for a unit vertical translation r of the train, floating members carried
+    by their chains' ends included) and the case's shells (their total mass: the reduced M, fixed at
+    the feet, cannot show it)."""
+    tr = system.train
+    r = rigid_motion(system, "translate_Y", 0.0)
+    case = tr.case
+    if case is not None:
+        r[system.index(f"case.{case.dof_names[0]}"):] = 0.0
+    m_train = float(r @ system.M @ r)
+    parts = f"train {m_train:.6g} kg"
+    m_case = 0.0
+    if case is not None and case.has_weight:
+        m_case = case.mass_kg
+        parts += f" + case {m_case:.6g} kg"
+    elif case is not None:
+        parts += " (the case file carries no mass: its weight is not in the model)"
+    else:
+        parts += " (rigid case: the case is no body of the model)"
+    return (m_train + m_case) * tr.gravity, parts
+
+
+def weight_table(system) -> list[tuple[str, float, float, str]]:
+    """(part, mass [kg], weight [N], how it is carried) of every part the model weighs, and the total."""
+    tr = system.train
+    g = tr.gravity
+    carried = {r[0].split(".", 1)[1]: r[1] for r in tr.derivations if r[0].startswith("mass_carried.")}
+    own = {r[0].split(".", 1)[1]: r[1] for r in tr.derivations if r[0].startswith("mass.")}
+    rows = []
+    for b in tr.bodies:
+        if b.translation:
+            note = f"its own {own.get(b.name, b.mass):.4g} kg + {carried[b.name]:.4g} kg carried" if b.name in carried else ""
+            rows.append((b.name, b.mass, b.mass * g, note))
+        elif b.name in own:
+            ends = next((e for members, e in FLOATING_CHAINS if b.name in members), ())
+            rows.append((b.name, own[b.name], own[b.name] * g, f"torsion only: counted in {' and '.join(ends)}, "
+                         "the ends of its chain"))
+    case = tr.case
+    if case is not None and case.has_weight:
+        shells = case.provenance.get("shell_masses_kg") or {"case": case.mass_kg}
+        for name, m in shells.items():
+            rows.append((f"case.{name}", m, m * g, "on the isolators and feet" if name == "inner" else "on the feet"))
+    W, parts = total_weight(system)
+    rows.append(("total", W / g if g else 0.0, W, parts))
+    return rows
+
+
+def _foundation_weight_check(system, resp, F_elements: dict) -> Check:
+    """The foundation's static force (mean over a carrier revolution of the static state) is the total
+    weight of what the model holds, straight down; relative to the weight plus the magnitudes of the
+    train's forces on the case and ground, which cancel in it (the recovery sums them)."""
+    W, parts = total_weight(system)
+    fnd = foundation_force(resp)[0]
+    if fnd is None:
+        return Check("statics.foundation_weight", float("nan"), STATIC_TOL, False,
+                     "no foundation recovery in the case file")
+    F = fnd.mean(axis=1)
+    gross = W + sum(np.linalg.norm(F_elements[c.name]) for c in system.couplings if c.reference in ("case", "ground"))
+    gross = max(gross, 1e-9)                      # no gravity: the foundation must carry nothing statically
+    return _check("statics.foundation_weight", np.linalg.norm(F - [0.0, -W]) / gross, STATIC_TOL,
+                  f"foundation (Z, Y) = ({F[0]:.6g}, {F[1]:.6g}) N, weight {W:.6g} N: {parts} "
+                  f"(relative to {gross:.4g} N)")
 
 
 def _planet_check(system, P, q0) -> Check:

@@ -144,6 +144,7 @@ def info(config: Optional[Path] = CONFIG,
                          if "D_m" in i else i.get("source", ""))
                 typer.echo(f"  {b.name:14s} kxx={b.K[0,0]:.3g} kxy={b.K[0,1]:.3g} kyx={b.K[1,0]:.3g} kyy={b.K[1,1]:.3g} N/m  {extra}")
             typer.echo(_coupling_text(system, cfg))
+            typer.echo(_weights_text(system))
 
 
 @app.command()
@@ -169,6 +170,15 @@ def check(config: Optional[Path] = CONFIG, out: Path = OUT):
                + (f"; failing: {', '.join(failed)}" if failed else ""))
     if failed:
         raise typer.Exit(1)
+
+
+def _weights_text(system) -> str:
+    """The weight of every part and how it reaches the foundation (``gearbox check``: statics.foundation_weight)."""
+    from ..analyses.checks import weight_table
+    lines = [f"weights (g = {system.train.gravity:g} m/s²; the foundation carries the total):"]
+    for part, m, w, note in weight_table(system):
+        lines.append(f"  {part:14s} {m:10.4g} kg {w:12.6g} N  {note}")
+    return "\n".join(lines)
 
 
 def _coupling_text(system, cfg) -> str:

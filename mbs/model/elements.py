@@ -56,7 +56,7 @@ class Body:
     ----------
     name : str
     frame : {"carrier", "fixed"}
-    mass : float            translational mass [kg] (0: no H, V DOFs)
+    mass : float            translational mass [kg], with the floating members it carries (0: no H, V DOFs)
     inertia : float         polar moment of inertia [kg·m²] (0: no x DOF)
     r_ref : float           radius of the torsional line displacement x = r_ref·θ [m]
     center : (2,) array     nominal centre in the stage frame [m]

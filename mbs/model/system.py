@@ -247,6 +247,10 @@ class Assembler:
             vec = np.zeros(n)
             vec[self.idx[f"{ld.body}.x"]] = ld.torque / tr.body(ld.body).r_ref
             forcing.append((0.0, vec))
+        if self.case is not None and self.case.has_weight and tr.gravity:
+            vec = np.zeros(n)
+            vec[self.idx[f"case.{self.case.dof_names[0]}"]:] = self.case.gravity_load(tr.gravity)
+            forcing.append((0.0, vec))
         return M, G, Kw, forcing
 
     def mesh_couplings(self) -> list[MeshCoupling]:

@@ -18,22 +18,21 @@ the floating members, the carrier, the tooth couplings, the supports, the journa
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from functools import lru_cache
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from . import gears as G
-from ..bearings import JournalBearingGeometry, bearing_coefficients, oil_viscosity
 from .config import GearboxConfig
-from gearbox_base.frames import e_r, e_t
+from gearbox_base.frames import e_r
 from .kinematics import Kinematics, compound_kinematics
 from .stations import Stations, derive_stations
 from .lumped import build_lumped_stage
-from .elements import Bearing, Body, GearMesh, GearTrain, Load, Support, TorsionSpring
+from .elements import Body, GearMesh, GearTrain, Load, Support, TorsionSpring
+from .journals import build_journal_bearings
 from .stage import mesh_phases, planet_angles, planet_ring_line, sun_planet_line
 from .train_rules import (Recorder, annulus, gamma_ring_sun, iso1328_profile_form, iso1328_total_pitch,
-                          shaft_diameter, vogelpohl_clearance)
+                          shaft_diameter)
 from gearbox_base.units import ConfigError
 
 ECCENTRICITY_RULE = "F_r/2, F_r = 0.8·F_p (ISO 1328-1/-2, grade Q)"
@@ -53,6 +52,7 @@ class _Build:
     springs: list = field(default_factory=list)
     supports: list = field(default_factory=list)
     stages: dict = field(default_factory=dict)          # stage name -> GearTrain.stages entry
+    floating_mass: dict = field(default_factory=dict)   # floating member -> its mass [kg], carried by others
 
     def add(self, *bodies: Body) -> None:
         for b in bodies:
@@ -102,9 +102,10 @@ def build_train(cfg: GearboxConfig, case=None, bearing_loads: dict | None = None
     _build_stage(b, "encased", cfg.encased, "fixed")
     _build_floating_members(b)
     _build_carrier(b, d_shaft)
+    _hang_floating_members(b)
     _build_tooth_couplings(b, d_shaft)
     _build_supports(b)
-    _build_journal_bearings(b, d_shaft, dict(bearing_loads or {}), theory)
+    build_journal_bearings(b, d_shaft, dict(bearing_loads or {}), theory)
     unused = set(cfg.overrides) - rec.used
     if unused:
         key = sorted(unused)[0]
@@ -221,16 +222,35 @@ def _stage_meshes(b: _Build, sname: str, st, g: _StageGeometry, members: tuple, 
     return kbar_sp, kbar_rp, g_rs
 
 
+# each chain of floating members and the two translating members at its ends, which carry its weight
+FLOATING_CHAINS = ((("g1", "f1"), ("r1", "s2")), (("g2", "f2"), ("r2", "c")))
+CARRIED_RULE = ("half the chain's floating members (g1+f1 | g2+f2) each: a floating sleeve hangs on the teeth "
+                "of the members it joins, so its weight and translational inertia ride on the chain's ends")
+
+
 def _build_floating_members(b: _Build) -> None:
-    """Floating members g1, f1, g2, f2: torsion only, thin rings at their pitch radius."""
+    """Floating members g1, f1, g2, f2: torsion DOFs only, thin rings at their pitch radius.  Their mass is
+    recorded here and carried by the ends of their chain (:func:`_hang_floating_members`)."""
     cfg = b.cfg
     for name in ("g1", "f1", "g2", "f2"):
         t = getattr(cfg.floating, name)
         r = G.pitch_radius(t.z, t.modules[0], t.helix_angles[0])
         thick = cfg.masses.floating_rim_modules * max(t.modules)
         m, I = annulus(cfg.material.density, r + thick / 2, r - thick / 2, sum(t.face_widths))
+        b.floating_mass[name] = b.rec(f"mass.{name}", m, "kg",
+                                      "thin ring floating_rim_modules·mn thick at the pitch radius, both widths")
         I = b.rec(f"inertia.{name}", I, "kg·m²", "thin ring floating_rim_modules·mn thick at the pitch radius, both widths")
         b.add(Body(name, "fixed", 0.0, I, r, translation=False))
+
+
+def _hang_floating_members(b: _Build) -> None:
+    """The floating members have no supports of their own: the translating ends of each chain carry them
+    (their translational mass, hence their weight, is added to the ends' ``mass``)."""
+    for members, ends in FLOATING_CHAINS:
+        share = sum(b.floating_mass[m] for m in members) / len(ends)
+        for end in ends:
+            body = b.bodies[end]
+            b.bodies[end] = replace(body, mass=body.mass + b.rec(f"mass_carried.{end}", share, "kg", CARRIED_RULE))
 
 
 def _build_carrier(b: _Build, d_shaft: float) -> None:
@@ -292,88 +312,6 @@ def _build_supports(b: _Build) -> None:
                                   reference=ref, masters=masters, frame="fixed"))
 
 
-@dataclass(frozen=True)
-class _Film:
-    """What the journal-bearing coefficients depend on besides the bearing: the loads, viscosity, theory."""
-    loads: dict          # bearing name -> (2,) load [N] from a static solution
-    viscosity: float     # [Pa·s]
-    theory: str | None   # None: bearings.theory
-
-
-def _build_journal_bearings(b: _Build, d_shaft: float, loads: dict, theory: str | None) -> None:
-    """Planet journal bearings of both stages, then the carrier's input and output journals."""
-    bc = b.cfg.bearings
-    mu = b.rec("oil.viscosity", oil_viscosity(bc.oil_iso_vg, bc.oil_temperature, bc.oil_density), "Pa·s",
-               "ISO VG grade at the film temperature (Walther / ASTM D341)")
-    film = _Film(loads, mu, theory)
-    for sname, prefix, frame in (("differential", "planet_diff_", "carrier"), ("encased", "planet_enc_", "fixed")):
-        _planet_bearings(b, sname, prefix, frame, film)
-    _carrier_bearings(b, d_shaft, film)
-
-
-def _planet_bearings(b: _Build, sname: str, prefix: str, frame: str, film: _Film) -> None:
-    cfg, kin, si = b.cfg, b.kin, b.stages[sname]
-    st = cfg.differential if sname == "differential" else cfg.encased
-    D = si["d_pin"]
-    L = min(cfg.bearings.planet_length_ratio * D, st.face_width)
-    tangential = abs(kin.torque_s1 if sname == "differential" else kin.torque_r1) / (st.n_planets * G.base_radius(
-        st.z_sun, st.module, st.pressure_angle, st.helix_angle))
-    err = cfg.errors
-    for i, (psi, pname) in enumerate(zip(si["psi"], si["planets"]), 1):
-        pb = b.bodies[pname]
-        housing = "c" if sname == "differential" else f"case:m{i}"
-        rigid = 2 * tangential * si["sense"] * e_t(psi) + np.array([0.0, -pb.mass * cfg.operating.gravity])
-        tang = err.pin_errors_tangential.get(pname, err.pin_position_error if i == 1 else 0.0)
-        off = tang * e_t(psi) + err.pin_errors_radial.get(pname, 0.0) * e_r(psi)
-        _journal(b, film, f"{prefix}{i}", pname, housing, pb.center, frame, pb.speed, D, L, rigid, off, pb.station,
-                 transport=cfg.coupling.encased_pins == "rigid_pin")
-
-
-def _carrier_bearings(b: _Build, d_shaft: float, film: _Film) -> None:
-    """Input and output journals of the carrier.  Fixed-frame load estimate: the weight of carrier,
-    differential planets and floating sun, by the lever rule about the carrier mass centre (equal
-    shares without tilt); the static solution then replaces it."""
-    cfg, stn = b.cfg, b.stations
-    diff_planets = b.stages["differential"]["planets"]
-    wsum = (b.bodies["c"].mass + sum(b.bodies[p].mass for p in diff_planets) + b.bodies["s1"].mass) * cfg.operating.gravity
-    span = stn.output_journal - stn.input_journal
-    share_out = (stn.carrier - stn.input_journal) / span if cfg.coupling.carrier_tilt and span > 0 else 0.5
-    for name, master, share, x_j in (("input", "case:in", 1.0 - share_out, stn.input_journal),
-                                      ("output", "case:out", share_out, stn.output_journal)):
-        _journal(b, film, name, "c", master, np.zeros(2), "fixed", b.kin.omega_c, d_shaft,
-                 cfg.bearings.carrier_length_ratio * d_shaft, np.array([0.0, -wsum * share]), np.zeros(2), x_j)
-
-
-def _journal(b: _Build, film: _Film, name: str, journal_body: str, housing: str, point, frame: str, speed: float,
-             D: float, L: float, rigid_load, offset, station: float, transport: bool = True) -> None:
-    """One journal bearing: coefficients given in [bearing_coefficients], or of its oil film at its load
-    (the static solution's, else ``rigid_load``) and speed [rad/s]; D, L [m]."""
-    cfg, bc = b.cfg, b.cfg.bearings
-    load = np.asarray(film.loads.get(name, rigid_load), float)
-    if np.linalg.norm(load) < 1.0:  # an unloaded film (e.g. gravity off): coefficients at a 1 N load
-        load = np.array([0.0, -1.0])
-    if name in cfg.bearing_coefficients:
-        v = cfg.bearing_coefficients[name]
-        K = np.array([[v["kxx"], v["kxy"]], [v["kyx"], v["kyy"]]])
-        C = np.array([[v["cxx"], v["cxy"]], [v["cyx"], v["cyy"]]])
-        info = {"source": "given directly"}
-    else:
-        c_r = (vogelpohl_clearance(D, speed) if bc.clearance_rule == "vogelpohl" else 0.5 * bc.clearance_ratio * D)
-        geo = JournalBearingGeometry(D, L, c_r)
-        spd = speed if abs(speed) >= bc.speed_floor else math.copysign(bc.speed_floor, speed or 1.0)
-        try:
-            co = _cached_coefficients(tuple(float(x) for x in load), float(spd), float(film.viscosity), geo,
-                                      film.theory or bc.theory)
-        except ConfigError as e:
-            raise ConfigError(f"bearings ({name}): {e}") from None
-        K, C = co.K, co.C
-        info = {"source": f"{co.theory} journal bearing", "D_m": D, "L_m": L, "c_m": c_r,
-                "eccentricity": co.eccentricity, "sommerfeld": co.sommerfeld, "load_N": load.tolist(),
-                "speed_rad_s": spd}
-    b.bearings.append(Bearing(name, journal_body, housing, point, K, C, frame, offset=offset, info=info,
-                              station=station, transport=transport))
-
-
 def _eccentricity_line(body: Body, n: np.ndarray) -> tuple[float, complex] | None:
     """ε contribution n·d(t) of a body's rotating eccentricity d(t) (stage frame)."""
     if body.eccentricity == 0 or body.speed == 0:
@@ -389,10 +327,3 @@ def _gear_eccentricity(rec: Recorder, errors, name: str, rule: float) -> tuple[f
         e = errors.eccentricity_values[name]
         rec.rows.append((f"eccentricity.{name}", e, "m", "errors.eccentricity_values (user)"))
     return e, errors.eccentricity_phases.get(name, 0.0)
-
-
-@lru_cache(maxsize=512)
-def _cached_coefficients(load: tuple, speed: float, mu: float, geo, theory: str):
-    """Film coefficients are pure functions of their inputs: rebuilding a train with the same loads
-    (sweeps over the case, the isolator map) must not solve the Reynolds equation again."""
-    return bearing_coefficients(np.array(load), speed, mu, geo, theory=theory)

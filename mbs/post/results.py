@@ -71,6 +71,7 @@ def foundation_force(resp: Response, bearing: dict | None = None) -> tuple[np.nd
     Kf, Cf, Mf = (np.zeros((3, sysm.n)) for _ in range(3))
     Kf[:, sl], Cf[:, sl], Mf[:, sl] = case.foundation_K, case.foundation_C, case.foundation_M
     Fc = resp.project(Kf) + resp.project(Cf, 1) + resp.project(Mf, 2)
+    Fc += case.foundation_weight_offset(sysm.train.gravity)[:, None]   # its own weight, distributed and on the feet
     return np.vstack([Fc[2], Fc[1]]) + grounded, entering, "reduced case: feet reaction recovery + elements to ground"
 
 

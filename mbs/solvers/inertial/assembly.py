@@ -108,6 +108,8 @@ def _applied_forces(system: LinearSystem, lay: CoordLayout) -> tuple[np.ndarray,
     for ld in tr.loads:
         g = next(gr for gr in lay.groups if gr[0] == ld.body)
         Fe[g[2][-1]] += ld.torque
+    if tr.case is not None:
+        Fe[lay.case_idx] += tr.case.gravity_load(tr.gravity)     # the case's own weight, as the linear system has it
     if not tr.centrifugal:
         # the linear model leaves the centrifugal force out (literature form, mbs.model.lumped): the inertial
         # dynamics produce it, so cancel it here to integrate the same equations
