@@ -87,3 +87,13 @@ def lumped_twin_layer_case(n_isolators: int, k_radial_N_m: float, c_radial_Ns_m:
     fC[1, n - 2], fC[2, n - 1] = cc, cc
     return CaseSuperelement(tuple(names), M, K, C, tuple(masters), foundation_K=fK, foundation_C=fC,
                             foundation_M=np.zeros((3, n)))
+
+
+def assert_lsc_close(a, b, rel: float, what: str = ""):
+    """Load-sharing values compared as the quantity b − 1 (``mbs.post.metrics.lsc_rel_diff``, the rule of
+    `gearbox compare`), never as B itself: at B = 1.003 a tolerance on B is blind to B − 1."""
+    import numpy as np
+    from mbs.post.metrics import lsc_rel_diff
+    worst = max(abs(lsc_rel_diff(x, y)) for x, y in zip(np.atleast_1d(a), np.atleast_1d(b)))
+    assert worst <= rel, f"{what}: LSC − 1 differs by {worst:.3e} (relative to the reference's), tolerance {rel:g}"
+    return worst

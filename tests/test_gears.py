@@ -1,5 +1,6 @@
-"""Gear geometry vs the independently derived values of shared/reference/model-notes.md,
-and the Eq. 8–9 Fourier series vs an exact contact-line-length integral."""
+"""Gear geometry vs values derived independently from the paper's Table 2 (normal module 2.5 mm, αn = 20°,
+β = 25°, standard addendum, no profile shift; listed below), and the Eq. 8–9 Fourier series vs an exact
+contact-line-length integral."""
 import math
 
 import numpy as np
@@ -48,7 +49,7 @@ def test_fourier_series_equals_exact_contact_length(ea, eb):
     assert c[0].real == pytest.approx(1.0, abs=1e-4)
     A, B = G.fourier_coefficients(ea, eb, 5)
     np.testing.assert_allclose(2 * c[1:6], A - 1j * B, atol=2e-5)
-    # and the closed form of model-notes for the magnitude
+    # and the closed form of the magnitude, 2|sin(kπεα)·sin(kπεβ)|/(k²π²εαεβ)
     h = np.arange(1, 6)
     mag = 2 * np.abs(np.sin(h * np.pi * ea) * np.sin(h * np.pi * eb)) / (h ** 2 * np.pi ** 2 * ea * eb)
     np.testing.assert_allclose(np.hypot(A, B), mag, rtol=1e-10, atol=1e-14)

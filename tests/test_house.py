@@ -155,6 +155,14 @@ def test_no_module_import_cycle():
     assert _cycle(graph) is None, " -> ".join(_cycle(graph))
 
 
+def test_no_library_module_chooses_the_matplotlib_backend():
+    """Plots use the caller's backend (a notebook's, a user's); only the gearbox command defaults to a
+    non-interactive one, through MPLBACKEND, for the figures it writes."""
+    chose = [str(p.relative_to(ROOT)) for p in sources() if "matplotlib.use(" in p.read_text()
+             or "switch_backend(" in p.read_text()]
+    assert not chose, chose
+
+
 @pytest.mark.parametrize("what", ["files", "functions"])
 def test_small_files_and_functions(what):
     files, functions = sizes()

@@ -10,6 +10,7 @@ import pytest
 import xarray as xr
 from typer.testing import CliRunner
 
+from conftest import assert_lsc_close
 from mbs.cli import app
 from mbs.model.config import from_dict
 from mbs.studies.montecarlo import loads_study
@@ -104,10 +105,10 @@ def test_vectorised_outputs_equal_the_results_of_direct_solves(model):
         res = direct(prep, inputs[i])
         s = res.summary()
         for stage in ("differential", "encased"):
-            assert out[f"B.{stage}"][i] == pytest.approx(s["lsc"][stage]["B"], rel=1e-9)
-            assert out32[f"B.{stage}"][i] == pytest.approx(s["lsc"][stage]["B"], rel=2e-6)
+            assert_lsc_close(out[f"B.{stage}"][i], s["lsc"][stage]["B"], 1e-8, stage)        # as B − 1
+            assert abs(out32[f"B.{stage}"][i] - s["lsc"][stage]["B"]) <= ACCURACY["single"]["lsc_abs"]
             for kind in ("external", "internal"):
-                assert np.allclose(out[f"lsc.{stage}.{kind}"][i], s["lsc"][stage][kind], rtol=1e-9, atol=0)
+                assert_lsc_close(out[f"lsc.{stage}.{kind}"][i], s["lsc"][stage][kind], 1e-8, f"{stage} {kind}")
         forces = {**res.bearing, "foundation": res.foundation}
         for q, name in enumerate(names):
             F = forces[name]
@@ -157,7 +158,7 @@ def test_quantile_interval_covers_at_its_confidence():
 def test_command_writes_samples_and_statistics(model, tmp_path):
     st, prep, units, tables = model
     r = CliRunner().invoke(app, ["montecarlo", str(_write(tmp_path, STUDY.format(precision="single"))), "--out",
-                                 str(tmp_path / "mc"), "--samples", "400", "--serial"])
+                                 str(tmp_path / "mc"), "--samples", "400", "--serial", "--verify", "2"])
     assert r.exit_code == 0, r.output
     ds = xr.open_dataset(tmp_path / "mc" / "samples.nc", engine="h5netcdf")
     names = [f"{v.family}.{n}" for v in prep["variables"] for n in v.inputs]
@@ -175,11 +176,48 @@ def test_command_writes_samples_and_statistics(model, tmp_path):
     assert np.abs(ds["B_encased"].values - 1).min() > 100 * acc["lsc_abs"]     # B − 1 is resolved by that accuracy
     s = json.loads((tmp_path / "mc" / "summary.json").read_text())
     assert s["accuracy"] == acc
+    v = s["verification"]                           # measured on 2 full runs: written, finite, named
+    assert v["samples"] == 2 and all(np.isfinite(x) for x in v["max_abs_rel_diff"].values())
+    assert v["at"]["lsc_per_planet"].startswith("sample ") and "linearisation, measured on 2 full runs" in r.output
     q = s["outputs"]["B.differential"]["quantiles"]["95"]
     assert q["ci_low"] <= q["value"] <= q["ci_high"] and s["samples"] == 400
     assert q["value"] == pytest.approx(np.quantile(expect["B.differential"], 0.95), abs=acc["lsc_abs"])
     assert s["convergence_95"]["B.encased"]["n"][-1] == 400
     assert {"hist_lsc_B.png", "convergence_q95.png"} <= {p.name for p in (tmp_path / "mc").iterdir()}
+
+
+def _verification_inputs(model, n=3):
+    """A small double-precision run of the test study and the sample configs it verifies."""
+    from mbs.studies.montecarlo.runner import run_montecarlo
+    st, prep, units, tables = model
+    return run_montecarlo(st, SerialExecutor(), samples=n)
+
+
+def test_verification_machinery_sees_nothing_when_the_films_are_the_same(model):
+    """The comparison of --verify, fed with direct solves at the Monte Carlo's own film loads (so only the
+    superposition is compared), finds round-off: ≤ 1e-8 on every output.  With the films at each sample's
+    own loads (the full run) it finds the linearisation error, which is not round-off."""
+    from mbs.studies.montecarlo.verify import differences, verify_job
+    st, prep, _, _ = model
+    res = _verification_inputs(model)
+    same = []
+    for i in range(res.n):
+        r = direct(prep, res.inputs[i])
+        forces = {**r.bearing, "foundation": r.foundation}
+        same.append({"lsc": {s: r.lsc(s) for s in ("differential", "encased")},
+                     "rms_total": {q: float(np.sqrt(np.mean((F ** 2).sum(axis=0)))) for q, F in forces.items()},
+                     "rms_dynamic": {q: float(np.sqrt(np.mean(((F - F.mean(axis=1, keepdims=True)) ** 2).sum(axis=0))))
+                                     for q, F in forces.items()},
+                     "peak": {q: float(np.hypot(*F).max()) for q, F in forces.items()}})
+    d = differences(res, same)
+    assert set(d["max_abs_rel_diff"]) == {"B.differential", "B.encased", "lsc_per_planet", "rms_total",
+                                          "rms_dynamic", "peak"}
+    assert max(d["max_abs_rel_diff"].values()) < 1e-8, d
+    from mbs.studies.montecarlo.variables import sample_table
+    full = [verify_job({"key": "v", "config": sample_table(res.meta["base"], res.variables, res.inputs[0]),
+                        "solver": "fourier"})]
+    lin = differences(res, full)["max_abs_rel_diff"]
+    assert lin["B.encased"] > 1e-6 and lin["lsc_per_planet"] > 1e-6      # the films do move with the loads
 
 
 def test_single_precision_meets_its_stated_accuracy(model):
@@ -230,7 +268,8 @@ def test_bad_studies_are_one_line_errors_and_write_nothing(tmp_path, patch, mess
 def test_bad_options_are_one_line_errors(tmp_path):
     p = _write(tmp_path, STUDY.format(precision="single"))
     for args, message in ((["--samples", "0"], "--samples: must be >= 1"), (["--seed", "-1"], "--seed: must be >= 0"),
-                          (["--scheduler", "localhost:8786"], "--scheduler: 'localhost:8786' is not a scheduler address")):
+                          (["--scheduler", "localhost:8786"], "--scheduler: 'localhost:8786' is not a scheduler address"),
+                          (["--samples", "5", "--verify", "6"], "--verify: must be between 0 and the number of samples (5)")):
         r = CliRunner().invoke(app, ["montecarlo", str(p), "--out", str(tmp_path / "mc"), *args])
         assert r.exit_code == 2 and message in r.output, r.output
     assert not (tmp_path / "mc").exists()

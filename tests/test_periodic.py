@@ -14,7 +14,7 @@ from mbs.post.results import Results
 from mbs.solvers.exact import PeriodicModel, run_periodic, solve_periodic
 from mbs.model.system import assemble
 
-from conftest import ISOTROPIC_CARRIER_JOURNALS, RIGID
+from conftest import ISOTROPIC_CARRIER_JOURNALS, RIGID, assert_lsc_close
 
 
 @pytest.mark.slow
@@ -101,12 +101,13 @@ def compare_rigid():
 def test_exact_and_paper_method_agree_where_theory_says_they_should(compare_rigid):
     """Without gravity and eccentricities the carrier journals are nearly unloaded dynamically, so the
     frame-coupling approximation hardly matters, and ΔK·ΔX is second order (|Δk|/k ≈ 2.7 %): planet bearing
-    RMS within 0.1 %, LSC within 0.1 % (measured ~1e-4)."""
+    RMS within 0.1 %; the dynamic quantity B − 1 moves by the relative size of that term, |Δk|/k, so within
+    5 % (measured: differential 2.2 % of B − 1 = 2.6e-5, encased 0.07 %)."""
     pa, ex = compare_rigid
     for b in ("planet_diff_1", "planet_enc_1", "planet_enc_3"):
         assert ex.rms_resultant(b) == pytest.approx(pa.rms_resultant(b), rel=1e-3)
     for st in ("differential", "encased"):
-        assert ex.lsc(st)["B"] == pytest.approx(pa.lsc(st)["B"], rel=1e-3)
+        assert_lsc_close(ex.lsc(st)["B"], pa.lsc(st)["B"], 5e-2, st)
     assert ex.response.meta["time_domain_residual"] < 1e-8
 
 

@@ -16,6 +16,7 @@ import math
 import numpy as np
 import pytest
 
+from conftest import assert_lsc_close
 from mbs import api
 from mbs.model.config import loads
 from mbs.post.results import Results
@@ -68,7 +69,7 @@ def test_inertial_map_roundtrip_and_rotating_static_equilibrium():
     assert {"input", "output", "sm1", "planet_enc_1"} <= set(m.split["constant"])
 
 
-def test_single_planetary_stage_transient_vs_fourier_within_1_percent():
+def test_single_planetary_stage_transient_vs_steady_states_within_1_percent():
     cfg, s = lumped_system()
     r = run_transient(s, TransientOptions(n_periods=100, initial="static", settle=0.05))
     tr = Results.from_response(r)
@@ -80,9 +81,16 @@ def test_single_planetary_stage_transient_vs_fourier_within_1_percent():
         dt = np.sqrt(np.mean(np.sum((tr.bearing[name] - tr.bearing[name].mean(1, keepdims=True)) ** 2, 0)))
         df = np.sqrt(np.mean(np.sum((fo.bearing[name] - fo.bearing[name].mean(1, keepdims=True)) ** 2, 0)))
         assert dt == pytest.approx(df, rel=3e-2)
-    assert tr.lsc("stage")["B"] == pytest.approx(fo.lsc("stage")["B"], rel=1e-2)
+    # load sharing as B − 1 against the exact orbit (ΔK·ΔX kept; the Fourier method drops it, 2.5 % of B − 1
+    # here), from that orbit: from the static state after 0.05 s the start transient still shifts B − 1 by
+    # 3 % and a planet's LSC − 1 by 22 % (mesh forces 14 N off on a 23 N fluctuation), which a 1 % test on B
+    # itself called agreement.  Measured from the orbit: 0.14 %.
+    from mbs.solvers.exact import run_periodic
+    r0 = run_transient(s, TransientOptions(n_periods=100, initial="exact", settle=0.0))
+    t0, ex = Results.from_response(r0), Results.from_response(run_periodic(s, t=r0.t))
+    assert_lsc_close(t0.lsc("stage")["B"], ex.lsc("stage")["B"], 1e-2, "B")
     for kind in ("external", "internal"):
-        np.testing.assert_allclose(tr.lsc("stage")[kind], fo.lsc("stage")[kind], rtol=1e-2)
+        assert_lsc_close(t0.lsc("stage")[kind], ex.lsc("stage")[kind], 1e-2, kind)
 
 
 def test_automatic_steady_state_detection():
@@ -170,7 +178,9 @@ def test_cli_transient_and_compare(tmp_path):
         assert "B" in cmp[ref]["lsc"]["stage"] and cmp[ref]["spectral_lines"]["planet_1"]["Z"]
         v = cmp[ref]["verdict"]
         assert v["agree"] == (v["max_abs_rel_diff"] <= v["tolerance"]) and v["text"] in r.output
-    assert "transient vs exact: max |rel| on RMS and LSC" in r.output
+    assert "transient vs exact: max |rel|" in r.output and "over RMS, min, max, peak and B − 1" in r.output
+    assert all(cmp[ref]["verdict"]["verdict"] in ("agree", "differ") for ref in ("exact", "fourier"))
+    assert "settling not checked (a fixed --settle time)" in r.output     # --settle 0.01: nothing checked it
     assert (out2 / "compare.md").read_text().startswith("# Transient")
     assert list(out2.glob("compare_*.png"))
     bad = runner.invoke(app, ["transient", str(cfgfile), "--out", str(tmp_path / "x"), "--initial", "cold"])

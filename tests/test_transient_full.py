@@ -14,7 +14,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import rigid_system
+from conftest import assert_lsc_close, rigid_system
+from mbs.post.metrics import lsc_rel_diff
 from mbs import api
 from mbs.model.config import loads
 from mbs.solvers.response import Response
@@ -90,8 +91,8 @@ def test_full_model_transient_vs_exact_and_the_cause_of_the_fourier_difference()
             assert tr.rms_resultant(name) == pytest.approx(ex.rms_resultant(name), rel=2e-3), (law, name)
         for st in ("differential", "encased"):
             print(f"  LSC {st}: {tr.lsc(st)['B']:.4f} {ex.lsc(st)['B']:.4f} {fo.lsc(st)['B']:.4f}")
-            assert tr.lsc(st)["B"] == pytest.approx(ex.lsc(st)["B"], rel=2e-3), (law, st)
-        assert abs(fo.lsc("differential")["B"] / ex.lsc("differential")["B"] - 1) > 0.05
+            assert_lsc_close(tr.lsc(st)["B"], ex.lsc(st)["B"], 1e-2, f"{law} {st}")
+        assert abs(lsc_rel_diff(fo.lsc("differential")["B"], ex.lsc("differential")["B"])) > 1.0
         assert abs(fo.rms_resultant("input") / ex.rms_resultant("input") - 1) > 0.1
         for name in [n for n in fo.bearing if n.startswith("planet")]:
             assert ex.rms_resultant(name) == pytest.approx(fo.rms_resultant(name), rel=1e-2)

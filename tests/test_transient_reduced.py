@@ -46,6 +46,8 @@ import time
 import numpy as np
 import pytest
 
+from conftest import assert_lsc_close
+from mbs.post.metrics import lsc_rel_diff
 from mbs import api
 from mbs.model.config import loads
 from mbs.solvers.response import Response
@@ -99,13 +101,13 @@ def test_full_model_reduced_case_transient_vs_exact_periodic(reduced):
         print(f"  {name:15s} {a:12.2f} {b:12.2f} {_rel(a, b):+.2e}")
     for st in ("differential", "encased"):
         a, b = tr.lsc(st)["B"], ref.lsc(st)["B"]
-        print(f"  LSC {st:12s} {a:.6f} {b:.6f} {_rel(a, b):+.2e}")
+        print(f"  LSC {st:12s} {a:.6f} {b:.6f} B − 1 {lsc_rel_diff(a, b):+.2e}")
     for name in ref.bearing:
         assert tr.rms_resultant(name) == pytest.approx(ref.rms_resultant(name), rel=1e-2), name
     for st in ("differential", "encased"):
-        assert tr.lsc(st)["B"] == pytest.approx(ref.lsc(st)["B"], rel=1e-2), st
+        assert_lsc_close(tr.lsc(st)["B"], ref.lsc(st)["B"], 1e-2, st)
         for kind in ("external", "internal"):
-            np.testing.assert_allclose(tr.lsc(st)[kind], ref.lsc(st)[kind], rtol=1e-2)
+            assert_lsc_close(tr.lsc(st)[kind], ref.lsc(st)[kind], 1e-2, f"{st} {kind}")
     # no drift: the transient does not walk away from the exact orbit during the record
     half = len(r.t) // 2
     for name in ref.bearing:

@@ -18,6 +18,8 @@ from pathlib import Path
 
 import pytest
 
+from mbs.post.metrics import lsc_rel_diff
+
 pytestmark = pytest.mark.slow       # the quick tier (-m "not slow") leaves this module out
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -122,7 +124,7 @@ def test_check_solvers(figures_dir):
             assert abs(chk[name]["fourier_vs_exact_rms"]) <= tol["planet_fourier"], name
     for st in ("differential", "encased"):
         b = chk[f"B_{st}"]
-        assert abs(b["transient"] - b["exact"]) <= tol["lsc"], st
+        assert abs(lsc_rel_diff(b["transient"], b["exact"])) <= tol["lsc"], st       # as B − 1
     # the paper's LTI approximation is visible where the notebook says it is
     assert abs(chk["input"]["fourier_vs_exact_rms"]) > 0.1
     assert chk["B_differential"]["fourier"] - chk["B_differential"]["exact"] > 0.05

@@ -19,13 +19,12 @@
 # lines inclined by the base helix angle, one base pitch apart).  `mbs.model.gears.exact_contact_length`
 # integrates that length directly (4000 face strips); its Fourier coefficients are compared with
 # Eq. 9 (A_k, B_k, including the phase) for the four meshes of the gearbox, with εβ the overlap
-# ratio of ONE helix (width b/2) of the herringbone — the reading of Eq. 9 under which it is exact
-# (`/work/shared/reference/model-notes.md`).  Also checked: the closed form of the harmonic
-# magnitudes 2|sin(kπεα) sin(kπεβ)|/(k²π²εαεβ) and the model-notes percentages for s1–p
-# (2.670, 0.231, 0.356, 0.030, 0.060 % of the mean).
+# ratio of ONE helix (width b/2) of the herringbone — the reading of Eq. 9 under which it is exact.
+# Also checked: the closed form of the harmonic magnitudes 2|sin(kπεα) sin(kπεβ)|/(k²π²εαεβ) and the
+# percentages for s1–p derived independently from it (2.670, 0.231, 0.356, 0.030, 0.060 % of the mean).
 #
 # **Tolerance** 2e-5 of the mean stiffness per harmonic (face discretisation + 4096-point sampling);
-# model-notes percentages to their printed 1e-3 %.
+# the derived percentages to their printed 1e-3 %.
 
 # %% tags=["parameters"]
 import os
@@ -69,7 +68,7 @@ show_table(rows)
 A, B = G.fourier_coefficients(1.5366, 3.2286, 5)
 notes = [2.670, 0.231, 0.356, 0.030, 0.060]
 notes_dev = float(np.abs(100 * np.hypot(A, B) - notes).max())
-print(f"model-notes s1–p harmonics {notes} %: max deviation {notes_dev:.1e} % (tolerance 1e-3 %)")
+print(f"derived s1–p harmonics {notes} %: max deviation {notes_dev:.1e} % (tolerance 1e-3 %)")
 
 # %%
 ea = G.transverse_contact_ratio(41, 94, MN, AN, BETA, False)

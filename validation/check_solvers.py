@@ -42,7 +42,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(globals().get("__file__", "va
 from _common import COARSE, FIGURES, RIGID_TOML, savefig, show_table, write_result  # noqa: E402
 
 N_PERIODS, SETTLE_S = (40, 0.02) if COARSE else (400, 0.2)
-RMS_TOL, LSC_TOL, SAMPLE_TOL, PLANET_FOURIER_TOL = 0.01, 1e-2, 0.02, 0.01
+RMS_TOL, LSC_TOL, SAMPLE_TOL, PLANET_FOURIER_TOL = 0.01, 1e-2, 0.02, 0.01   # LSC_TOL: relative to B − 1
 print(f"coarse={COARSE}  window={N_PERIODS} mesh periods  figures -> {FIGURES}")
 
 # %%
@@ -51,6 +51,7 @@ import numpy as np  # noqa: E402
 
 from mbs import api  # noqa: E402
 from mbs.model.config import loads  # noqa: E402
+from mbs.post.metrics import lsc_rel_diff  # noqa: E402
 from mbs.post.results import Results  # noqa: E402
 from mbs.solvers.fourier import run_fourier  # noqa: E402
 from mbs.solvers.exact import run_periodic  # noqa: E402
@@ -86,10 +87,10 @@ for name in fo.bearing:
                  "pass": ok and (ok_f is not False)})
 for st in ("differential", "encased"):
     a, b, c = tr.lsc(st)["B"], ex.lsc(st)["B"], fo.lsc(st)["B"]
-    checks[f"B_{st}"] = {"transient": a, "exact": b, "fourier": c}
+    checks[f"B_{st}"] = {"transient": a, "exact": b, "fourier": c, "transient_vs_exact_of_B_minus_1": lsc_rel_diff(a, b)}
     rows.append({"bearing RMS [N]": f"LSC B {st}", "transient": a, "exact": b, "Fourier (paper)": c,
-                 "transient − exact": f"{a - b:+.4f}", "max |ΔF| / range": "", "Fourier − exact": f"{c - b:+.4f}",
-                 "pass": abs(a - b) <= LSC_TOL})
+                 "transient − exact": f"{lsc_rel_diff(a, b):+.2%} of B − 1", "max |ΔF| / range": "",
+                 "Fourier − exact": f"{lsc_rel_diff(c, b):+.1%} of B − 1", "pass": abs(lsc_rel_diff(a, b)) <= LSC_TOL})
 show_table(rows)
 
 # %%

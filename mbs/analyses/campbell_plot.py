@@ -49,8 +49,6 @@ def _orders(ax, res, names, fmax: float, cmap: dict, light: float):
 def campbell_figure(res, light_damping: float, fmax_Hz: float | None = None, ax=None):
     """Left: mesh orders (linear, up to 1.2·f1); right: rotation orders (log, 1 Hz to 1.5× the fastest);
     modes damped more than ``light_damping`` [-] faint.  ``ax``: draw only the left panel into it."""
-    import matplotlib
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     names = list(res.excitations_Hz)
     cmap = dict(zip(names, colours(len(names))))

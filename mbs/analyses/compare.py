@@ -6,9 +6,13 @@ drops ΔK·ΔX).  Every solution goes through the one results path (:class:`mbs.
 the SAME time grid (the transient's recording window; the steady states are evaluated there), so
 bearing forces, LSC and spectra are computed identically and the spectral bins coincide.
 
-``rel_diff = (transient − reference) / |reference|`` everywhere.  Each reference's block carries a
-verdict: the largest |rel_diff| over the bearings' RMS resultant and the stages' LSC B, against
-:data:`TOLERANCE`.
+``rel_diff = (transient − reference) / scale``: for a force, the reference value (a component's extreme:
+at least a tenth of that bearing's RMS, so an extreme near zero is not blown up); for load sharing, the
+quantity B − 1 (b − 1 for the per-period extremes) of the reference with the floor
+:data:`mbs.post.metrics.LSC_FLOOR`.  Each reference's block carries a verdict over the RMS, the Z/Y minima and
+maxima and the peak |F| of every bearing and B − 1 of every stage (the per-period extremes of b are
+tabulated, not judged) against :data:`TOLERANCE`: ``agree``, ``differ``, or ``not settled`` when the transient did
+not reach its steady state (then the rows say nothing yet about the model).
 """
 from __future__ import annotations
 
@@ -18,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..post.metrics import DIRECTIONS
+from ..post.metrics import DIRECTIONS, lsc_rel_diff
 from ..post.results import Results
 from .. import api
 from .compare_plots import overlay_figures
@@ -37,8 +41,14 @@ def _rel(a: float, b: float) -> float:
     return float((a - b) / abs(b)) if b != 0 else (0.0 if a == 0 else float("inf"))
 
 
-def _pair(a: float, b: float, ref: str) -> dict:
-    return {"transient": float(a), ref: float(b), "rel_diff": _rel(a, b)}
+def _pair(a: float, b: float, ref: str, scale: float | None = None) -> dict:
+    """``scale`` [same unit] the difference is measured against (default |b|)."""
+    rel = _rel(a, b) if scale is None else float((a - b) / scale)
+    return {"transient": float(a), ref: float(b), "rel_diff": rel}
+
+
+def _lsc_pair(a: float, b: float, ref: str) -> dict:
+    return {"transient": float(a), ref: float(b), "rel_diff": lsc_rel_diff(a, b), "relative_to": "b - 1"}
 
 
 def _spectral_lines(tr: Results, ref: Results, name: str, n_lines: int) -> dict:
@@ -67,36 +77,62 @@ def compare_results(tr: Results, ref: Results, n_lines: int = 5) -> dict:
     out = {"bearings": {}, "lsc": {}, "spectral_lines": {}, "time_window_s": [float(tr.t[0]), float(tr.t[-1])]}
     for name in tr.bearing:
         Ft, Fr = tr.bearing[name], ref.bearing[name]
-        row = {"rms_resultant_N": _pair(tr.rms_resultant(name), ref.rms_resultant(name), name_ref)}
+        rms = ref.rms_resultant(name)
+        row = {"rms_resultant_N": _pair(tr.rms_resultant(name), rms, name_ref),
+               "peak_N": _pair(np.hypot(*Ft).max(), np.hypot(*Fr).max(), name_ref)}
         for k, d in enumerate(DIRECTIONS):
-            row[f"{d}_min_N"] = _pair(Ft[k].min(), Fr[k].min(), name_ref)
-            row[f"{d}_max_N"] = _pair(Ft[k].max(), Fr[k].max(), name_ref)
+            for what, f in (("min", np.min), ("max", np.max)):
+                a, b = f(Ft[k]), f(Fr[k])
+                row[f"{d}_{what}_N"] = _pair(a, b, name_ref, max(abs(b), 0.1 * rms))
         out["bearings"][name] = row
     for st in sorted({k[0] for k in ref.lsc_periods}):
         a, b = tr.lsc(st), ref.lsc(st)
-        row = {"B": _pair(a["B"], b["B"], name_ref)}
+        row = {"B": _lsc_pair(a["B"], b["B"], name_ref)}
         for kind in ("external", "internal"):
             if f"{kind}_range" in b:
-                row[f"{kind}_min"] = _pair(a[f"{kind}_range"][0], b[f"{kind}_range"][0], name_ref)
-                row[f"{kind}_max"] = _pair(a[f"{kind}_range"][1], b[f"{kind}_range"][1], name_ref)
+                row[f"{kind}_min"] = _lsc_pair(a[f"{kind}_range"][0], b[f"{kind}_range"][0], name_ref)
+                row[f"{kind}_max"] = _lsc_pair(a[f"{kind}_range"][1], b[f"{kind}_range"][1], name_ref)
         out["lsc"][st] = row
     for name in tr.bearing:
         out["spectral_lines"][name] = _spectral_lines(tr, ref, name, n_lines)
-    out["verdict"] = verdict(out, name_ref)
+    out["verdict"] = verdict(out, name_ref, settling=settling_of(tr))
     return out
 
 
-def verdict(block: dict, ref: str, tolerance: float = TOLERANCE) -> dict:
-    """The largest |rel_diff| on the bearings' RMS resultant and the stages' B, where, and the verdict."""
-    rows = [(f"{n} RMS", r["rms_resultant_N"]["rel_diff"]) for n, r in block["bearings"].items()]
+def settling_of(tr: Results) -> dict:
+    """Whether the transient reached its steady state before recording (``settled``: None when a fixed
+    settling time was given, which nothing checked) and the last settling chunk's relative change."""
+    m = tr.response.meta
+    hist = [h for h in m.get("settle_history", []) if "max_rel_change" in h]
+    return {"settled": m.get("settled"), "last_chunk_rel_change": hist[-1]["max_rel_change"] if hist else None,
+            "recording_from_s": m.get("t_record_start_s")}
+
+
+def verdict(block: dict, ref: str, tolerance: float = TOLERANCE, settling: dict | None = None) -> dict:
+    """The largest |rel_diff| over every row (RMS, min, max, peak, B − 1 and the per-period extremes),
+    where, and the verdict word: agree, differ, or not settled."""
+    rows = [(f"{n} {q}", v["rel_diff"]) for n, r in block["bearings"].items() for q, v in r.items()]
+    # B − 1 is judged; the per-period extremes of b are shown only: one period's peak, sampled 32 times a
+    # period, carries the sampling of that peak (1.9 % of b − 1 = 3.4e-3 on the default from the orbit)
     rows += [(f"LSC {st} B", r["B"]["rel_diff"]) for st, r in block["lsc"].items()]
     where, worst = max(rows, key=lambda x: abs(x[1])) if rows else ("-", 0.0)
-    agree = abs(worst) <= tolerance
-    text = (f"transient vs {LABEL.get(ref, ref)}: max |rel| on RMS and LSC {100 * abs(worst):.2f} % ({where}) — "
-            + (f"agree (tolerance {100 * tolerance:g} %)" if agree else
-               f"differ beyond {100 * tolerance:g} %: {WHY.get(ref, 'a different model')}"))
-    return {"max_abs_rel_diff": float(abs(worst)), "at": where, "tolerance": tolerance, "agree": bool(agree),
-            "text": text}
+    settling = settling or {}
+    head = (f"transient vs {LABEL.get(ref, ref)}: max |rel| {100 * abs(worst):.2f} % ({where}) over RMS, min, max, "
+            "peak and B − 1")
+    if settling.get("settled") is False:
+        word = "not settled"
+        change = settling.get("last_chunk_rel_change")
+        text = (f"transient vs {LABEL.get(ref, ref)}: not settled (last settling chunk changed by "
+                f"{change:.1e}; the rows say nothing yet about the model) — start from the orbit with --initial "
+                f"exact, or settle longer with --settle; {head.split(': ', 1)[1]}")
+    else:
+        word = "agree" if abs(worst) <= tolerance else "differ"
+        text = head + (f" — agree (tolerance {100 * tolerance:g} %)" if word == "agree" else
+                       f" — differ beyond {100 * tolerance:g} %: {WHY.get(ref, 'a different model')}")
+        if settling and settling.get("settled") is None:
+            text += "; settling not checked (a fixed --settle time)"
+    return {"verdict": word, "max_abs_rel_diff": float(abs(worst)), "at": where, "tolerance": tolerance,
+            "agree": word == "agree", "settling": settling, "text": text}
 
 
 def markdown_table(cmp: dict, meta: dict | None = None) -> str:

@@ -75,8 +75,6 @@ def _lsc_overlay(tr, refs: dict, stage: str):
 
 def overlay_figures(tr, refs: dict, out_dir, names=None, t_span_s: float = 0.01) -> list[Path]:
     """``compare_bearing_<name>.png`` (time and line spectra) and ``compare_lsc_<stage>.png``."""
-    import matplotlib
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     out = Path(out_dir)
     paths = []

@@ -44,8 +44,6 @@ class IsolatorMap:
         return d
 
     def plot(self, ax=None, fmax_Hz: float | None = None):
-        import matplotlib
-        matplotlib.use("Agg")
         import matplotlib.pyplot as plt
         if ax is None:
             _, ax = plt.subplots(figsize=(8, 5.5), constrained_layout=True)

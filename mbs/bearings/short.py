@@ -1,7 +1,7 @@
 """Short-bearing theory: the Ocvirk closed form with the half-Sommerfeld (pi-film) condition.
 
-Friswell, Penny, Garvey & Lees (2010), *Dynamics of Rotating Machines*, CUP, sect. 5.5, p. 177
-(formulas restated in ``/work/shared/reference/fe-bearing-notes.md``).  Poor for L/D >= 0.5.
+Friswell, Penny, Garvey & Lees (2010), *Dynamics of Rotating Machines*, CUP, sect. 5.5, p. 177.
+Poor for L/D >= 0.5 (Lund & Thomsen 1978: |Kyx| and Byy 50-300 % high); see :mod:`.finite`.
 """
 from __future__ import annotations
 

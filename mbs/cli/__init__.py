@@ -10,7 +10,12 @@ one-line input error answer without loading it.
 """
 from __future__ import annotations
 
+import os
 import sys
+
+# the command writes figures to files and never shows one: a non-interactive backend unless the user
+# chose another (the library itself never chooses)
+os.environ.setdefault("MPLBACKEND", "Agg")
 
 from . import analyses  # noqa: F401  (run, modes, info, check, campbell, isolator-map)
 from . import reduce  # noqa: F401  (reduce, cache)

@@ -29,7 +29,10 @@ def montecarlo(study: Path = typer.Argument(..., help="Monte-Carlo study TOML (s
                serial: bool = typer.Option(False, "--serial", help="run here, one job after the other (no dask)"),
                dashboard: bool = DASHBOARD,
                workers: Optional[int] = typer.Option(None, "--workers", help="LocalCluster workers (default: one per core)"),
-               figures: bool = typer.Option(True, help="write histograms and the convergence plot")):
+               figures: bool = typer.Option(True, help="write histograms and the convergence plot"),
+               verify: int = typer.Option(0, "--verify", help="re-solve the first N samples by the full `gearbox run` "
+                                          "path (films at each sample's own loads) and write the measured "
+                                          "linearisation error into summary.json")):
     """Manufacturing errors by ISO 1328 tolerances -> distributions of LSC, bearing and foundation forces
     (unit responses superposed: the steady state is linear in the errors) -> samples.nc, summary.json, PNGs."""
     from ..studies.montecarlo import load_study, run_montecarlo
@@ -42,6 +45,9 @@ def montecarlo(study: Path = typer.Argument(..., help="Monte-Carlo study TOML (s
         if seed is not None and seed < 0:
             raise ConfigError(f"--seed: must be >= 0, got {seed}")
         st = load_study(study)
+        if not 0 <= verify <= (samples or st.samples):
+            raise ConfigError(f"--verify: must be between 0 and the number of samples ({samples or st.samples}), "
+                              f"got {verify}")
         check_options(serial=serial, scheduler=scheduler, n_workers=workers)
         if not any(v.units for v in variables(st)):
             raise ConfigError("errors: every distribution is zero; nothing to sample")
@@ -49,6 +55,9 @@ def montecarlo(study: Path = typer.Argument(..., help="Monte-Carlo study TOML (s
         try:
             typer.echo(f"Monte Carlo on {executor.describe()} -> {out}", err=True)
             res = run_montecarlo(st, executor, samples=samples, seed=seed, progress=True)
+            if verify:
+                from ..studies.montecarlo.verify import verify as verify_samples
+                res.meta["verification"] = verify_samples(res, verify, executor, progress=True)
         except RuntimeError as e:           # a unit response or a chunk failed in a worker
             _fail(str(e).splitlines()[0], 1)
         finally:

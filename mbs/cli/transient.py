@@ -72,7 +72,7 @@ def _check_window(cfg, system, opts, solvers):
 
 
 def _settled_note(meta) -> str | None:
-    if meta.get("settled", True):
+    if meta.get("settled") is not False:          # True, or None: a fixed --settle time, not checked
         return None
     hist = [h for h in meta.get("settle_history", []) if "max_rel_change" in h]
     last = f" (last chunk changed by {hist[-1]['max_rel_change']:.1e})" if hist else ""
@@ -107,7 +107,8 @@ def transient(config: Optional[Path] = CONFIG, out: Path = OUT, periods: Optiona
     typer.echo(summary_text(s))
     m = res.response.meta
     typer.echo(f"{m['steps']} steps of {m['step_s'] * 1e6:.3f} µs, {m['us_per_step']:.1f} µs/step, "
-               f"settled: {m['settled']} (recording from {m['t_record_start_s']:.3f} s)")
+               f"settled: {'not checked (fixed --settle)' if m['settled'] is None else m['settled']} "
+               f"(recording from {m['t_record_start_s']:.3f} s)")
     typer.echo(f"wrote {out}/results.nc, {out}/summary.json" + (" and figures" if figures else ""))
     note = _settled_note(m)
     if note:

@@ -35,6 +35,17 @@ def rms_dynamic(F: np.ndarray) -> float:
     return rms_resultant(F - F.mean(axis=1, keepdims=True))
 
 
+# |B − 1| below this is perfect load sharing for every purpose: differences are measured against it there
+LSC_FLOOR = 1e-4
+
+
+def lsc_rel_diff(a: float, b: float, floor: float = LSC_FLOOR) -> float:
+    """A difference of load-sharing values relative to the quantity, b − 1 of the reference ``b`` (B − 1
+    for a stage), with an absolute floor: (a − b) / max(|b − 1|, floor).  B itself is the wrong scale: at
+    B = 1.003 a 1 % tolerance on B is three times the whole signal B − 1."""
+    return float((a - b) / max(abs(b - 1.0), floor))
+
+
 @dataclass(frozen=True)
 class ForceMetric:
     """A scalar of a global (Z, Y) force history (2, T) [N]."""

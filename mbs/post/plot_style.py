@@ -4,10 +4,7 @@ from __future__ import annotations
 
 import math
 
-import matplotlib
-
-matplotlib.use("Agg")
-import numpy as np  # noqa: E402
+import numpy as np
 
 # markers closer than this (ratio of frequencies) share one label: fH = fr2 exactly, fr1 and fm are 7 % apart
 MERGE_RATIO = 1.12

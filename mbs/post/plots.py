@@ -1,15 +1,13 @@
-"""Figures in the style of the paper's Figs 5–8, from a :class:`~mbs.post.results.Results`."""
+"""Figures in the style of the paper's Figs 5–8, from a results object (:class:`~mbs.post.view.ResultsView`:
+computed or re-opened).  Pyplot in the caller's backend: the library never chooses one."""
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from .plot_style import colours, legend_outside, mark_frequencies, mean_dwarfs, stem_spectrum, window_note  # noqa: E402
+from .plot_style import colours, legend_outside, mark_frequencies, mean_dwarfs, stem_spectrum, window_note
 
 # labels of the characteristic frequencies drawn on spectra
 _MARKS = ("f1", "f2", "fH", "fp", "fr1", "fs2", "fm", "fr2")
@@ -35,7 +33,7 @@ def bearing_figure(res, name: str, fmax_Hz: float | None = None, t_span_s: float
     The time plot names the part of the window it shows; when the mean dwarfs the dynamic part (the
     encased planets) the dynamic part gets an axis of its own.  Spectra: the lines as stems on
     log-log axes, characteristic frequencies marked (coinciding ones share a label)."""
-    freqs = res.response.system.frequencies_Hz
+    freqs = res.frequencies_Hz
     fmax = fmax_Hz or 1.2 * max(freqs.get("f1", 1.0), 1.0) * 1.5
     F = res.bearing[name]
     split = mean_dwarfs(F)
@@ -46,7 +44,7 @@ def bearing_figure(res, name: str, fmax_Hz: float | None = None, t_span_s: float
     if split:
         _time_axes(axs[1], res, name, sel, dynamic=True)
     axs[n_time - 1].set_xlabel("time from the window's start [ms]")
-    axs[0].set_title(f"bearing {name} ({res.response.solver}): {window_note(res.t, t_span_s)}", fontsize=9)
+    axs[0].set_title(f"bearing {name} ({res.solver}): {window_note(res.t, t_span_s)}", fontsize=9)
     for ax, d in zip(axs[n_time:], ("Z", "Y")):
         f, a = res.spectrum(name, d)
         df = f[1] - f[0] if len(f) > 1 else 1.0

@@ -30,9 +30,11 @@ from pathlib import Path
 import numpy as np
 
 from gearbox_base.atomic import atomic_output, atomic_write_text
-from .metrics import DIRECTIONS, force_record, rms_dynamic, rms_resultant
+from .metrics import DIRECTIONS, force_record, rms_dynamic
 from ..solvers.response import Response, coupling_forces
+from .saved import SavedResults, load_results
 from .spectra import bearing_rms_by_group
+from .view import ResultsView, amplitude_spectrum
 from .. import __version__
 
 
@@ -108,18 +110,8 @@ def load_sharing(P: np.ndarray, t: np.ndarray, f_mesh: float) -> np.ndarray:
     return n * Pmax / Pmax.sum(axis=0, keepdims=True)
 
 
-def amplitude_spectrum(x: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """(frequencies [Hz], single-sided amplitude) of the mean-removed signal(s) along the last axis."""
-    x = np.asarray(x) - np.mean(x, axis=-1, keepdims=True)
-    n = x.shape[-1]
-    w = np.hanning(n)
-    X = np.fft.rfft(x * w, axis=-1)
-    amp = 2.0 * np.abs(X) / w.sum()
-    return np.fft.rfftfreq(n, dt), amp
-
-
 @dataclass
-class Results:
+class Results(ResultsView):
     """Post-processed results of one run (any solver), with raw arrays and labelled accessors."""
 
     response: Response
@@ -149,48 +141,23 @@ class Results:
         fnd, into, how = foundation_force(resp, bf)
         return cls(resp, bf, mf, lsc, config, fnd, into, how)
 
-    # -- labelled accessors ---------------------------------------------------------------
+    # -- what a results object offers beyond the view's accessors -------------------------
     @property
     def t(self) -> np.ndarray:
         return self.response.t
 
-    def bearing_force(self, name: str, direction: str) -> np.ndarray:
-        return self.bearing[name][DIRECTIONS.index(direction)]
+    @property
+    def solver(self) -> str:
+        return self.response.solver
 
-    def rms_resultant(self, name: str) -> float:
-        """Paper Eq. 31 on the total bearing force (static load included) [N]."""
-        return rms_resultant(self.bearing[name])
+    @property
+    def frequencies_Hz(self) -> dict:
+        return self.response.system.frequencies_Hz
 
-    def rms_dynamic(self, name: str) -> float:
-        """Paper Eq. 31 on the dynamic bearing force, its mean removed [N] (:func:`mbs.post.metrics.rms_dynamic`)."""
-        return rms_dynamic(self.bearing[name])
-
-    def lsc(self, stage: str) -> dict:
-        out = {}
-        B = 0.0
-        for kind in ("external", "internal"):
-            b = self.lsc_periods.get((stage, kind))
-            if b is None:
-                continue
-            per_planet = (np.abs(b - 1.0).max(axis=1) + 1.0).tolist()
-            out[kind] = per_planet
-            out[f"{kind}_range"] = [float(b.min()), float(b.max())]
-            B = max(B, max(per_planet))
-        out["B"] = B
-        return out
-
-    def spectrum(self, name: str, direction: str) -> tuple[np.ndarray, np.ndarray]:
-        return amplitude_spectrum(self.bearing_force(name, direction), self.t[1] - self.t[0])
-
-    def leading_lines(self, name: str, direction: str, count: int = 5) -> list[dict]:
-        f, a = self.spectrum(name, direction)
-        idx = []
-        for i in np.argsort(a)[::-1]:
-            if all(abs(i - j) > 3 for j in idx):
-                idx.append(i)
-            if len(idx) == count:
-                break
-        return [{"frequency_Hz": float(f[i]), "amplitude_N": float(a[i])} for i in idx]
+    @classmethod
+    def load(cls, path) -> SavedResults:
+        """Re-open an output directory of ``gearbox run`` or ``gearbox transient`` (:func:`mbs.post.saved.load_results`)."""
+        return load_results(path)
 
     # -- summary & files ------------------------------------------------------------------
     def summary(self) -> dict:
@@ -217,7 +184,8 @@ class Results:
                                  for name in self.bearing}
         out["solver_info"] = {k: v for k, v in self.response.meta.items() if k != "line_frequencies_Hz"}
         if "settled" in self.response.meta:       # a transient: whether the window starts in the steady state
-            out["settled"] = bool(self.response.meta["settled"])
+            settled = self.response.meta["settled"]
+            out["settled"] = None if settled is None else bool(settled)    # None: a fixed --settle, unchecked
         return out
 
     def to_dataset(self):

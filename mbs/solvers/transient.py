@@ -122,7 +122,9 @@ def _f_ref(system: LinearSystem) -> float:
 
 
 def _initial_state(system: LinearSystem, model: InertialModel, opts: TransientOptions):
+    """(X̄, Exudyn coordinates and velocities at t = 0, the exact orbit's lines when starting on it)."""
     q0 = static_solution(system)
+    orbit = None
     if opts.initial == "static":
         q, qd = q0.copy(), np.zeros_like(q0)
     elif opts.initial == "fourier" and opts.initial_lines is None:
@@ -136,12 +138,13 @@ def _initial_state(system: LinearSystem, model: InertialModel, opts: TransientOp
             X = solve_periodic(system).X
         q = X.evaluate(np.array([0.0]))[:, 0]
         qd = X.derivative().evaluate(np.array([0.0]))[:, 0]
+        orbit = X if opts.initial == "exact" else None
     else:
         raise ValueError(f"transient.initial: {opts.initial!r}; choose static, fourier or exact")
     if opts.runup_time > 0:
-        q, qd = q0.copy(), np.zeros_like(q0)   # start of a run-up: the static deflection
+        q, qd, orbit = q0.copy(), np.zeros_like(q0), None   # start of a run-up: the static deflection
     qe, ve = model.from_linear(0.0, q, qd)
-    return q0, qe, ve
+    return q0, qe, ve, orbit
 
 
 def _lowest_line(system: LinearSystem, q0: np.ndarray) -> float:
@@ -186,7 +189,7 @@ def run_transient(system: LinearSystem, opts: TransientOptions | None = None, pr
     ratio = runup_profile(opts.runup_time, opts.runup_start) if opts.runup_time > 0 else None
     model = build_inertial_model(system, contact_loss=opts.contact_loss, speed_ratio=ratio,
                                  carrier_bearings=opts.carrier_bearings, all_in_user=opts.all_in_user)
-    q0, qe, ve = _initial_state(system, model, opts)
+    q0, qe, ve, orbit = _initial_state(system, model, opts)
     f_ref = _f_ref(system)
     dt = 1.0 / (f_ref * opts.samples_per_period)
     h = dt / opts.steps_per_sample
@@ -198,6 +201,7 @@ def run_transient(system: LinearSystem, opts: TransientOptions | None = None, pr
                       case_force=opts.case_force)
     T_win = opts.n_periods / f_ref
     run = _ChunkedRun(system, model, em, opts, q0, h, dt, coupling, progress)
+    run.orbit = orbit
     if opts.runup_time > 0 and opts.record_runup:
         t, Q, V = run.advance(opts.runup_time + T_win, "run-up", opts.runup_time + T_win)
         return run.response(t, Q, V, True, [])
@@ -206,7 +210,7 @@ def run_transient(system: LinearSystem, opts: TransientOptions | None = None, pr
     if isinstance(opts.settle, (int, float)) and not isinstance(opts.settle, bool):
         if opts.settle > 0:
             run.advance(float(opts.settle), "settling", run.t + float(opts.settle) + T_win)
-        settled, history = True, []
+        settled, history = None, []          # a fixed settling time: nothing checked whether it sufficed
     else:
         settled, history = _settle_automatically(run, f_ref, T_win)
     t, Q, V = run.advance(T_win, "recording", run.t + T_win)
@@ -226,6 +230,7 @@ class _ChunkedRun:
         self.case_coupling = ("condensed" if em.condensed is not None else
                               "full" if system.train.case is not None else "none")
         self.condensed_case_dofs = em.info.get("condensed_case_dofs", 0)
+        self.orbit = None          # the exact orbit's lines when the run starts on it (the settling check)
 
     def advance(self, duration: float, phase: str, t_end_est: float):
         """Integrate ``duration`` seconds; (t, qe, q̇e) of the samples after the start time."""
@@ -255,7 +260,7 @@ class _ChunkedRun:
                 self.progress(self.t, t_end_est, phase)
         return np.concatenate(t), np.hstack(Q), np.hstack(V)
 
-    def response(self, t, Q, V, settled: bool, history: list) -> Response:
+    def response(self, t, Q, V, settled: bool | None, history: list) -> Response:
         """The recorded window on the linear model's DOFs, with the run's metadata."""
         system, model, opts = self.system, self.model, self.opts
         wall = time.perf_counter() - self.wall0
@@ -281,9 +286,28 @@ class _ChunkedRun:
         return resp
 
 
+def _settle_on_orbit(run: _ChunkedRun, f_ref: float, T_win: float) -> tuple[bool, list]:
+    """From the exact orbit: integrate 10 mesh periods and compare every bearing force with the orbit's at
+    the same instants; settled when the largest deviation, relative to that bearing's RMS, is below
+    10·``opts.settle_tol``.  What remains from the orbit is the step's own error (4e-3 on the reduced
+    default at 96 steps per mesh period), which waiting does not remove; a start off the orbit (another
+    model, a wrong state) deviates by far more.  Chunk means cannot tell on a quasi-periodic response: its
+    incommensurate lines move them by ~3e-3 from chunk to chunk whatever the start."""
+    system, opts = run.system, run.opts
+    t, Q, V = run.advance(10.0 / f_ref, "settling", run.t + 10.0 / f_ref + T_win)
+    q, v = run.model.to_linear(t, Q, V)
+    got = coupling_forces(Response(system, t, q, v, run.q0, "transient"), system.bearings)
+    ref = coupling_forces(Response(system, t, None, None, run.q0, "exact", lines=run.orbit), system.bearings)
+    dev = max(float(np.abs(got[k] - ref[k]).max() / max(np.sqrt(np.mean((ref[k] ** 2).sum(axis=0))), 1e-30))
+              for k in ref) if ref else 0.0
+    return dev < 10 * opts.settle_tol, [{"check": "exact orbit", "t_s": run.t, "max_rel_change": dev}]
+
+
 def _settle_automatically(run: _ChunkedRun, f_ref: float, T_win: float) -> tuple[bool, list]:
     """Integrate chunks until the chunk means stop changing (``opts.settle_tol``) or ``opts.max_settle``;
-    (settled, history of the relative changes)."""
+    (settled, history of the relative changes).  A run started on the exact orbit is checked against it."""
+    if run.orbit is not None:
+        return _settle_on_orbit(run, f_ref, T_win)
     system, opts, q0, dt = run.system, run.opts, run.q0, run.dt
     # chunks cover the period of the lowest significant line (the statistics of a quasi-periodic
     # response then repeat); from the static state the transient must also have decayed for

@@ -38,8 +38,9 @@ the step grid), :mod:`.sensors` (sensors and the histories read back), :mod:`.so
 one chunk's solve), :mod:`.build` (:func:`build_exudyn`).  ``exudyn`` itself is imported inside the
 functions that use it: a heavy optional dependency that only the transient needs.
 
-Trap 1 of the project's Exudyn notes: user functions + multithreading are silently wrong, so
-``numberOfThreads = 1`` is set here (:func:`simulation_settings`) and nowhere overridden.
+Exudyn (1.13.6) with more than one solver thread and any user function gives silently wrong results
+(10-900x off, from about 20 items on, measured on models of this kind), so ``numberOfThreads = 1`` is set
+here (:func:`simulation_settings`) and nowhere overridden; runs are parallelised across processes.
 """
 from .build import build_exudyn, case_split, initial_accelerations
 from .condensation import CaseCondensation, ga_constants

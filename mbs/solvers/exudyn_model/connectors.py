@@ -1,8 +1,10 @@
 """The Exudyn coupling objects: constant couplings, the case superelement, the time-varying couplings
 (force user function or prestep-set linear element) and the condensed case's force on its bores.
 
-Exudyn has no gear-mesh or 2x2 journal-bearing connector that fits (project notes): every coupling is
-an ``ObjectGenericODE2`` over the nodes it ties, its matrices as sparse C++ containers.
+Exudyn (1.13) has no gear-mesh connector (``exudyn.machines`` holds involute geometry and ball bearings
+only), and its connectors carry diagonal or per-coordinate springs, not a full non-symmetric 2x2 film law
+between two moving bodies: every coupling is an ``ObjectGenericODE2`` over the nodes it ties, its
+matrices as sparse C++ containers.
 """
 from __future__ import annotations
 

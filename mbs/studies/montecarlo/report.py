@@ -47,7 +47,8 @@ def summary(res: MonteCarloResult) -> dict:
             "confidence": stats.CONFIDENCE,
             "outputs": {k: {"unit": u, **stats.describe(v)} for k, (v, u) in s.items()},
             "convergence_95": {k: stats.convergence(s[k][0]) for k in headline},
-            "inputs": res.input_names, "package_version": __version__}
+            "inputs": res.input_names, "package_version": __version__,
+            **({"verification": res.meta["verification"]} if "verification" in res.meta else {})}
 
 
 def to_dataset(res: MonteCarloResult):
@@ -97,6 +98,11 @@ def text(s: dict) -> str:
             ci = f"[{_g(q['95']['ci_low'])}, {_g(q['95']['ci_high'])}]"
             lines.append(f"{k:34s} {_g(v['mean']):>10s} {_g(q['50']['value']):>10s} {_g(q['95']['value']):>10s} "
                          f"{ci:>23s} {_g(q['99']['value']):>10s}")
+    v = s.get("verification")
+    if v:
+        m = v["max_abs_rel_diff"]
+        lines.append(f"linearisation, measured on {v['samples']} full runs (largest |Monte Carlo − full| / full): "
+                     + ", ".join(f"{k} {100 * m[k]:.2f} %" for k in sorted(m)))
     return "\n".join(lines)
 
 

@@ -118,4 +118,4 @@ def run_montecarlo(study: MonteCarloStudy, executor: Executor, samples: int | No
                              "tables_s": t3 - t2, "samples_s": t4 - t3, "total_s": t4 - t0},
                             {"window_s": tables.meta["window_s"], "time_samples": tables.meta["n_samples_time"],
                              "n_units": len(prep["units"]), "loads_N": prep["loads"], "executor": executor.describe(),
-                             "chunk": study.chunk, "meshes": layout["meshes"]})
+                             "chunk": study.chunk, "meshes": layout["meshes"], "base": prep["base"]})

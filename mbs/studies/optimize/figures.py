@@ -4,11 +4,8 @@ from __future__ import annotations
 import itertools
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
 LABELS = {"foundation": "foundation force, dynamic RMS [N]", "bearing": "largest bearing dynamic RMS [N]",
           "mass": "isolator mass [kg]"}

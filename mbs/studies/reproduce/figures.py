@@ -29,8 +29,6 @@ def _arrows(ax, key, y):
 
 
 def study_figures(data, solvers, out_dir: Path) -> list[Path]:
-    import matplotlib
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []

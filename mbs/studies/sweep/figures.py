@@ -11,14 +11,11 @@ from __future__ import annotations
 import itertools
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from ...post.metrics import FORCE_METRICS, STAGE_METRICS, STAGES  # noqa: E402
-from ...post.plot_style import legend_outside  # noqa: E402
+from ...post.metrics import FORCE_METRICS, STAGE_METRICS, STAGES
+from ...post.plot_style import legend_outside
 
 _DISPLAY = {"stiffness": (1e-6, "N/µm"), "damping": (1e-3, "N·s/mm"), "length": (1e6, "µm"),
             "angular_velocity": (60 / (2 * np.pi), "r/min"), "torque": (1.0, "N·m")}
