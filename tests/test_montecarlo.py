@@ -273,3 +273,23 @@ def test_bad_options_are_one_line_errors(tmp_path):
         r = CliRunner().invoke(app, ["montecarlo", str(p), "--out", str(tmp_path / "mc"), *args])
         assert r.exit_code == 2 and message in r.output, r.output
     assert not (tmp_path / "mc").exists()
+
+
+@pytest.mark.slow    # the example's 41 unit responses and 10 full runs on the reduced case: ~1.5 min
+def test_readme_quotes_the_measured_linearisation_error(tmp_path):
+    """The README's linearisation figures are what `--verify 10` measures on the example study (the first 10
+    samples do not depend on --samples: the stream is (seed, chunk))."""
+    import re
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[1]
+    r = CliRunner().invoke(app, ["montecarlo", str(root / "studies" / "montecarlo_grade5.toml"), "--out",
+                                 str(tmp_path / "mc"), "--samples", "100", "--verify", "10", "--serial", "--no-figures"])
+    assert r.exit_code == 0, r.output
+    m = json.loads((tmp_path / "mc" / "summary.json").read_text())["verification"]["max_abs_rel_diff"]
+    text = " ".join((root / "README.md").read_text().split())
+    quoted = re.search(r"encased B − 1 ([0-9.]+) %, a planet's LSC − 1 ([0-9.]+) %, differential B − 1 ([0-9.]+) %, "
+                       r"bearing and foundation RMS ([0-9.]+) %, dynamic RMS ([0-9.]+) %, peaks ([0-9.]+) %", text)
+    assert quoted, "the README's --verify sentence"
+    for k, q in zip(("B.encased", "lsc_per_planet", "B.differential", "rms_total", "rms_dynamic", "peak"), quoted.groups()):
+        digits = len(q.split(".")[1])
+        assert round(100 * m[k], digits) == float(q), (k, 100 * m[k], q)
