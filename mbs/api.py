@@ -8,10 +8,12 @@
 """
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
 
+from .model.case_rules import case_geometry_for
 from .model.config import GearboxConfig, load
 from .post.results import Results
 from .solvers.static import static_element_loads
@@ -26,29 +28,40 @@ def load_config(path=None) -> GearboxConfig:
 
 
 def load_case(cfg: GearboxConfig):
-    """The case superelement the config asks for (``None`` for the rigid-case limit)."""
+    """The case superelement the config asks for (``None`` for the rigid-case limit): the one route from a
+    config to a case.  The twin-layer case follows the train (:func:`mbs.model.case_rules.case_geometry_for`:
+    one pin bore per encased planet, bores and shells sized by the gears; meshed and reduced once per
+    geometry, cached); a ``case.file`` must carry the bores the config's train attaches to."""
     if cfg.lumped_stage is not None or cfg.case.model == "rigid":
         return None
     from reduced_case.superelement import CaseSuperelement
     if cfg.case.file:
-        return check_case_masters(CaseSuperelement.load(cfg.case.file, "case.file"), cfg.case.file)
+        return check_case_masters(CaseSuperelement.load(cfg.case.file, "case.file"), cfg, cfg.case.file)
     from reduced_case.case_file import geometry_shells
-    shells = geometry_shells(cfg.case.isolator_rows).with_inner_mass(cfg.case.inner_shell_mass_scale)
+    shells = geometry_shells(case_geometry_for(cfg)).with_inner_mass(cfg.case.inner_shell_mass_scale)
     return shells.with_isolators(cfg.case.n_isolators, cfg.case.isolator_stiffness, cfg.case.isolator_damping,
                                  seat_layout=cfg.case.seat_layout)
 
 
-#: the bore masters the gear train attaches to (carrier journals, encased planet pins)
-CASE_MASTERS = ("in", "out", "m1", "m2", "m3", "m4", "m5")
+def case_masters(cfg: GearboxConfig) -> tuple[str, ...]:
+    """The bore masters the gear train attaches to: the carrier journals and one pin per encased planet."""
+    return ("in", "out") + tuple(f"m{j}" for j in range(1, cfg.encased.n_planets + 1))
 
 
-def check_case_masters(case, path):
-    """``case`` if it carries the Y and Z DOFs of every master the train attaches to, else a ConfigError."""
+def check_case_masters(case, cfg: GearboxConfig, path):
+    """``case`` if its pin bores match the config's encased planets and it carries the Y and Z DOFs of every
+    master the train attaches to, else a one-line ConfigError naming both."""
+    name = Path(path).name
+    pins = sorted({d.split(".")[0] for d in case.dof_names if re.fullmatch(r"m\d+\.[A-Z]+", d)})
+    n = cfg.encased.n_planets
+    if len(pins) != n:
+        raise ConfigError(f"case.file: {name} has {len(pins)} pin bores ({', '.join(pins) or 'none'}); the config's "
+                          f"encased stage has {n} planets (encased.n_planets): reduce a case with {n} pin bores")
     names = set(case.dof_names)
-    for m in CASE_MASTERS:
+    for m in case_masters(cfg):
         if f"{m}.Y" not in names or f"{m}.Z" not in names:
-            raise ConfigError(f"case.file: {Path(path).name} has no master {m!r} (DOFs {m}.Y, {m}.Z); the gear train "
-                              f"attaches to {', '.join(CASE_MASTERS)}")
+            raise ConfigError(f"case.file: {name} has no master {m!r} (DOFs {m}.Y, {m}.Z); the gear train "
+                              f"attaches to {', '.join(case_masters(cfg))}")
     return case
 
 

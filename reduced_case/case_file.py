@@ -35,7 +35,6 @@ from .superelement import CaseSuperelement
 CODE_VERSION = "reduced_case-4"  # 4: margin-band modes converged to the superelement cutoff only; 3: foundation-force rows
 DEFAULT_MESH_SIZE = 0.08  # m, coarse committed default (Tet10)
 PACKAGE_DATA = Path(__file__).resolve().parent / "data"
-DEFAULT_MESH = PACKAGE_DATA / "twin_layer_coarse.npz"
 
 _memo: dict[str, TwinLayerCase] = {}
 
@@ -56,7 +55,7 @@ def default_geometry() -> CaseGeometry:
     return CaseGeometry.from_gears()
 
 
-def make_default_mesh(path: Path = DEFAULT_MESH, mesh_size: float = DEFAULT_MESH_SIZE, order: int = 2,
+def make_default_mesh(path: Path, mesh_size: float = DEFAULT_MESH_SIZE, order: int = 2,
                       geometry: CaseGeometry | None = None, progress=None) -> Path:
     """(Re)generate the default mesh as compact ``.npz`` (also usable for any size, ``mesh_size`` in m)."""
     g = geometry or default_geometry()
@@ -101,33 +100,38 @@ def shells_for_mesh(mesh: FEMesh, layout: Layout, cutoff_Hz: float = DEFAULT_CUT
     return case
 
 
-def default_shells(cache: str | os.PathLike | None = None, progress=None, mesh_path: Path | None = None) -> TwinLayerCase:
-    """Level-1 shells of the default geometry on the committed coarse mesh (cached)."""
-    mesh_path = Path(mesh_path or DEFAULT_MESH)
-    if not mesh_path.exists():  # e.g. installed without the meshes/ folder: regenerate in the cache
-        mesh_path = cache_dir(cache) / f"twin_layer_coarse-{CODE_VERSION}.npz"
-        if not mesh_path.exists():
-            make_default_mesh(mesh_path, progress=progress)
-    mesh = load_npz(mesh_path)
-    layout = Layout.from_geometry(default_geometry())
-    prov = dict(source=str(mesh_path.name), geometry=default_geometry().to_dict(), mesh_size_m=DEFAULT_MESH_SIZE)
-    return shells_for_mesh(mesh, layout, cache=cache, progress=progress, provenance=prov)
-
-
-def geometry_shells(isolator_rows_x=(), cache: str | os.PathLike | None = None, progress=None) -> TwinLayerCase:
-    """Level-1 shells of the default geometry with its isolator rings at ``isolator_rows_x`` [m] (empty: the
-    default one ring): meshed at the default size and reduced once, both cached by content."""
-    rows = tuple(float(x) for x in isolator_rows_x)
-    if not rows:
-        return default_shells(cache=cache, progress=progress)
-    g = CaseGeometry.from_gears(isolator_rows_x=rows)
+def mesh_name(g: CaseGeometry) -> str:
+    """File name of the default-size mesh of geometry ``g``, by the geometry's content."""
     key = hashlib.sha256(json.dumps(dict(g=g.to_dict(), size=DEFAULT_MESH_SIZE, code=CODE_VERSION),
                                     sort_keys=True).encode()).hexdigest()[:16]
-    mesh_path = cache_dir(cache) / f"twin_layer-{key}.npz"
+    return f"twin_layer-{key}.npz"
+
+
+def mesh_path_for(g: CaseGeometry, cache: str | os.PathLike | None = None) -> Path:
+    """Where the mesh of geometry ``g`` lives: installed with the package (the default gearbox's), else
+    in the cache; so any gearbox meshes once."""
+    packaged = PACKAGE_DATA / mesh_name(g)
+    return packaged if packaged.exists() else cache_dir(cache) / mesh_name(g)
+
+
+DEFAULT_MESH = PACKAGE_DATA / mesh_name(default_geometry())
+
+
+def geometry_shells(g: CaseGeometry | None = None, cache: str | os.PathLike | None = None,
+                    progress=None) -> TwinLayerCase:
+    """Level-1 shells of geometry ``g`` (default: :func:`default_geometry`, the paper's gearbox), meshed at
+    the default size and reduced once, both cached by content (the default's are installed)."""
+    g = g or default_geometry()
+    mesh_path = mesh_path_for(g, cache)
     if not mesh_path.exists():
         make_default_mesh(mesh_path, geometry=g, progress=progress)
     prov = dict(source=mesh_path.name, geometry=g.to_dict(), mesh_size_m=DEFAULT_MESH_SIZE)
     return shells_for_mesh(load_npz(mesh_path), Layout.from_geometry(g), cache=cache, progress=progress, provenance=prov)
+
+
+def default_shells(cache: str | os.PathLike | None = None, progress=None) -> TwinLayerCase:
+    """Level-1 shells of the default geometry (installed with the package)."""
+    return geometry_shells(default_geometry(), cache=cache, progress=progress)
 
 
 def default_case(n_isolators: int = DEFAULT_N_ISOLATORS, k_radial_N_m=DEFAULT_K_RADIAL_N_M,
@@ -155,8 +159,17 @@ def load_superelement(path) -> CaseSuperelement:
 
 
 def package_default_shells() -> Path:
-    """Write the default case's shells into the package data (``reduced_case/data/shells-<key16>.npz``,
-    compressed), removing older ones; run after a change of the key (see the module docstring)."""
+    """Write the default case's mesh and shells into the package data (``reduced_case/data/``: the mesh
+    ``twin_layer-<geometry key>.npz``, the shells ``shells-<key16>.npz``, compressed), removing older ones;
+    run after a change of a key (see the module docstring)."""
+    g = default_geometry()
+    mesh = mesh_path_for(g)
+    if mesh.parent != PACKAGE_DATA:
+        target_mesh = PACKAGE_DATA / mesh.name
+        make_default_mesh(target_mesh, geometry=g)
+        for old in PACKAGE_DATA.glob("twin_layer*.npz"):
+            if old != target_mesh:
+                old.unlink()
     case = default_shells()
     target = PACKAGE_DATA / f"shells-{case.content_hash[:16]}.npz"
     tmp_plain = cache_dir() / f"shells-{case.content_hash[:16]}.npz"

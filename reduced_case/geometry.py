@@ -28,13 +28,15 @@ import numpy as np
 
 from gearbox_base.units import ConfigError, to_si
 
-# Gear geometry of the paper's gearbox (m) -- inputs of the dimension rules.
+# Gear geometry of the paper's gearbox (m) -- inputs of the dimension rules.  These are what the default
+# config's train gives by its rules (mbs.model.case_rules.case_gears, to 0.1 mm; a test keeps them equal):
+# reduced_case alone knows no gears, a gearbox of its own passes its inputs.
 GEARS = {
     "r2_pitch_diameter": 0.5765, "r2_face_width": 0.160,   # encased ring
     "r1_pitch_diameter": 0.6317, "r1_face_width": 0.120,   # differential ring
     "f1_pitch_diameter": 0.750, "f2_pitch_diameter": 0.696,  # floating rings
-    "pin_bore_diameter": 0.078, "pin_radius": 0.2069,        # encased planet pins
-    "journal_bore_diameter": 0.200,                          # carrier journal bearings
+    "pin_bore_diameter": 0.0782, "pin_radius": 0.2069,       # encased planet pins (planet_pin_ratio × root dia.)
+    "journal_bore_diameter": 0.1989,                         # carrier journals (d = (16 T_out/(π τ))^(1/3))
 }
 
 

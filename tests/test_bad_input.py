@@ -66,7 +66,7 @@ CONFIG_KINDS = [
     ("case file truncated", '[case]\nmodel = "reduced"\nfile = "{in}/truncated_case.npz"', "truncated_case.npz"),
     ("case file wrong arrays", '[case]\nmodel = "reduced"\nfile = "{in}/wrong.npz"', "wrong.npz has no array"),
     ("case file with NaN", '[case]\nmodel = "reduced"\nfile = "{in}/nan_case.npz"', "NaN"),
-    ("case file without masters", '[case]\nmodel = "reduced"\nfile = "{in}/no_masters.npz"', "no master"),
+    ("case file without masters", '[case]\nmodel = "reduced"\nfile = "{in}/no_masters.npz"', "0 pin bores"),
     ("case file is a mesh", '[case]\nmodel = "reduced"\nfile = "{in}/mesh.npz"', "mesh.npz has no array 'dof_names'"),
     ("case file is one .npy", '[case]\nmodel = "reduced"\nfile = "{in}/single.npz"', "single .npy"),
     ("case file is text", '[case]\nmodel = "reduced"\nfile = "{in}/text.npz"', "not an .npz archive"),
@@ -321,9 +321,12 @@ def test_pickled_test_file_really_holds_objects(inputs):
 
 def test_mesh_size_giving_inverted_elements_is_named(tmp_path, monkeypatch):
     """gmsh (one thread: reproducible) turns 90 mm into a mesh with an inverted Tet10 element that straight
-    edges do not mend; found after meshing (a progress line may precede it), before any FE work."""
+    edges do not mend on this geometry (the default case with 78 mm pin and 200 mm journal bores); found
+    after meshing (a progress line may precede it), before any FE work."""
     monkeypatch.setenv("MARINE_GEARBOX_CACHE", str(tmp_path / "cache"))
-    r = CliRunner().invoke(app, ["reduce", "--mesh-size", "90 mm", "--out", str(tmp_path / "out")])
+    geo = tmp_path / "geometry.toml"
+    geo.write_text('[geometry.gears]\npin_bore_diameter = "78 mm"\njournal_bore_diameter = "200 mm"\n')
+    r = CliRunner().invoke(app, ["reduce", str(geo), "--mesh-size", "90 mm", "--out", str(tmp_path / "out")])
     assert r.exit_code == 2 and "Traceback" not in r.output
     errors = [ln for ln in r.stderr.splitlines() if ln.startswith("error:")]
     assert len(errors) == 1 and "mesh_size (--mesh-size): 0.09 m gives 1 inverted Tet10 elements" in errors[0]

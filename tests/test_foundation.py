@@ -24,7 +24,7 @@ harmonics = 0
 """
     cfg = loads(quiet)
     system = api.build_system(cfg)
-    weight = sum(b.mass for b in system.train.bodies if b.translation) * cfg.operating.gravity
+    weight = sum(b.weight_mass for b in system.train.bodies if b.translation) * cfg.operating.gravity
     for solver in ("exact", "fourier"):
         F = api.run(cfg, solver=solver, system=system).foundation
         np.testing.assert_allclose(F[1], -weight, rtol=1e-6)
@@ -59,7 +59,7 @@ def test_rigid_case_foundation_force_is_newtons_law_of_the_train():
     F = W − Σ m·a (the elements' forces and the Fourier lines are not used to form the right side), at
     every instant of the window; its dynamic part is what the bearings put into the (rigid) case."""
     r = api.run(loads(RIGID + "[solver]\nn_mesh_periods = 100\n"))
-    W = sum(b.mass for b in r.response.system.train.bodies if b.translation) * r.response.system.train.gravity
+    W = sum(b.weight_mass for b in r.response.system.train.bodies if b.translation) * r.response.system.train.gravity
     expected = np.array([[0.0], [-W]]) - _train_momentum_rate(r.response)
     scale = np.abs(r.foundation - r.foundation.mean(axis=1, keepdims=True)).max()
     assert np.abs(r.foundation - expected).max() < 1e-6 * scale
@@ -89,7 +89,7 @@ def test_reduced_case_reports_the_foundation_force():
     assert np.isfinite(T) and 0 < T < 1
     F, entering, _ = foundation_force(static_response(system))
     g = cfg.operating.gravity
-    weight = sum(b.mass for b in system.train.bodies if b.translation) * g
+    weight = sum(b.weight_mass for b in system.train.bodies if b.translation) * g
     shells = case.mass_kg * g
     np.testing.assert_allclose(F.mean(axis=1), entering.mean(axis=1) + [0.0, -shells], rtol=0, atol=1e-6 * weight)
     assert entering[1].mean() == pytest.approx(-weight, rel=1e-6)

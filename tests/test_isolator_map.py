@@ -8,6 +8,11 @@ from mbs.analyses.isolator_map import run_isolator_map
 
 from conftest import lumped_twin_layer_case
 
+
+def lumped_case_of(cfg):
+    """The stand-in case for a config's isolators (the factory signature of run_isolator_map)."""
+    return lumped_twin_layer_case(cfg.case.n_isolators, cfg.case.isolator_stiffness, cfg.case.isolator_damping)
+
 CFG = '[bearings]\ntheory = "short"\n'
 
 
@@ -18,7 +23,7 @@ def test_shell_mode_rises_with_isolator_stiffness():
     tilt on its lightly loaded journals near half the carrier speed) do not involve the isolators."""
     cfg = loads(CFG + '[case]\nisolator_damping = "100 N*s/m"\n')   # lightly damped: an oscillatory shell mode
     ks = np.array([1e6, 4e6, 16e6])
-    m = run_isolator_map(cfg, "isolator_stiffness_N_m", ks, case_factory=lumped_twin_layer_case, n_modes=30)
+    m = run_isolator_map(cfg, "isolator_stiffness_N_m", ks, case_factory=lumped_case_of, n_modes=30)
     F = m.frequencies_Hz
     moved = np.where(np.abs(F[2] - F[0]) > 0.01 * F[0])[0]
     assert len(moved) >= 1 and moved[0] >= 2           # the lowest gear-train modes do not move
@@ -31,7 +36,7 @@ def test_shell_mode_rises_with_isolator_stiffness():
 def test_counts_validated():
     from gearbox_base.units import ConfigError
     with pytest.raises(ConfigError, match="integers in \\[3, 18\\]"):
-        run_isolator_map(loads(CFG), "n_isolators", [2, 5], case_factory=lumped_twin_layer_case)
+        run_isolator_map(loads(CFG), "n_isolators", [2, 5], case_factory=lumped_case_of)
 
 
 def test_soft_isolators_transmit_less_force_to_the_foundation():

@@ -192,7 +192,7 @@ def test_geometry_rules_and_overrides():
     g = CaseGeometry.from_gears()
     assert g.inner_radius == pytest.approx(0.75 / 2 + 0.075)
     assert g.inner_length == pytest.approx(2 * (0.12 + 0.16) + 0.06)
-    assert g.journal_bore_diameter == 0.2 and g.pin_bore_diameter == 0.078
+    assert g.journal_bore_diameter == 0.1989 and g.pin_bore_diameter == 0.0782      # the train's rules, to 0.1 mm
     g2 = CaseGeometry.from_toml_dict({"wall": "40 mm", "gears": {"f1_pitch_diameter": "800 mm"}})
     assert g2.wall == pytest.approx(0.04) and g2.inner_radius == pytest.approx(0.4 + 0.075)
     with pytest.raises(ConfigError, match="geometry.wall"):

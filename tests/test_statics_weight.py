@@ -31,10 +31,11 @@ def _check(system, name):
     return next(c for c in run_checks(system) if c.name == name)
 
 
-@pytest.mark.parametrize("which", ["default", "rigid", "lumped"])
+@pytest.mark.parametrize("which", ["default", "rigid", "lumped", "carried as mass"])
 def test_foundation_carries_the_total_weight(which, default_system):
     system = {"default": lambda: default_system, "rigid": lambda: rigid_system()[1],
-              "lumped": lambda: api.build_system(loads(LUMPED))}[which]()
+              "lumped": lambda: api.build_system(loads(LUMPED)),
+              "carried as mass": lambda: rigid_system('[floating]\ncarried = "mass"\n')[1]}[which]()
     c = _check(system, "statics.foundation_weight")
     assert c.passed, c.detail
     W, _ = total_weight(system)
@@ -43,21 +44,33 @@ def test_foundation_carries_the_total_weight(which, default_system):
 
 
 def test_the_case_and_the_floating_members_are_in_the_weight(default_system):
-    """The default: train 583.8 kg (floating members 85.0 kg of it) + shells 918.0 + 1468.7 kg = 29.14 kN;
+    """The default: train 583.8 kg (floating members 85.0 kg of it) + shells 918.1 + 1469.1 kg = 29.14 kN (29,145 N);
     before, the foundation carried the translating train bodies only (498.8 kg, 4.89 kN)."""
     tr = default_system.train
     own = {r[0][5:]: r[1] for r in tr.derivations if r[0].startswith("mass.")}
     floating = sum(own[m] for members, _ in FLOATING_CHAINS for m in members)
     translating_own = sum(own[b.name] for b in tr.bodies if b.translation)
     W, parts = total_weight(default_system)
-    m_train = sum(b.mass for b in tr.bodies if b.translation)
+    m_train = sum(b.weight_mass for b in tr.bodies if b.translation)
     assert m_train == pytest.approx(translating_own + floating, rel=1e-12)    # each floating kg counted once
+    assert sum(b.mass for b in tr.bodies if b.translation) == pytest.approx(translating_own, rel=1e-12)  # "weight"
     assert floating == pytest.approx(85.0, abs=0.1) and translating_own == pytest.approx(498.8, abs=0.1)
-    assert tr.case.mass_kg == pytest.approx(918.03 + 1468.74, abs=0.02)
+    assert tr.case.mass_kg == pytest.approx(918.07 + 1469.07, abs=0.02)
     assert W == pytest.approx((m_train + tr.case.mass_kg) * tr.gravity, rel=1e-12)
-    assert W == pytest.approx(29141, abs=1) and "case" in parts
+    assert W == pytest.approx(29145, abs=1) and "case" in parts
     rows = {r[0]: r for r in weight_table(default_system)}
     assert rows["total"][2] == pytest.approx(W) and {"case.inner", "case.outer", "g1", "r1"} <= set(rows)
+
+
+def test_carried_as_mass_moves_the_inertia_not_the_weight():
+    """floating.carried = "mass" adds the floating members' mass to the ends' M (their weight is the same):
+    22.1 kg on r1 and s2, 20.4 kg on r2 and c."""
+    w = rigid_system()[1]
+    m = rigid_system('[floating]\ncarried = "mass"\n')[1]
+    for end, share in (("r1", 22.08), ("s2", 22.08), ("r2", 20.41), ("c", 20.41)):
+        i = w.index(f"{end}.H")
+        assert m.M[i, i] - w.M[i, i] == pytest.approx(share, abs=0.01)
+    assert total_weight(m)[0] == pytest.approx(total_weight(w)[0], rel=1e-12)
 
 
 def test_shell_mass_is_the_mesh_mass_and_its_rigid_body_mass():

@@ -189,7 +189,7 @@ def static_checks(system) -> list[Check]:
         return []
     F, resp, P = _mean_fixed_forces(system)
     g = tr.gravity
-    weight = sum(b.mass for b in tr.bodies if b.translation) * g      # the train's own (carried members included)
+    weight = sum(b.weight_mass for b in tr.bodies if b.translation) * g      # the train's, carried members included
     external = [c for c in system.couplings if c.reference in ("case", "ground")]
     out = []
     # the train's force on its supports: its weight, straight down (mean over a revolution)
@@ -209,7 +209,7 @@ def static_checks(system) -> list[Check]:
     for s in tr.torsion_springs:
         if s.b is None:
             T_drive -= s.k * q0[system.index(f"{s.a}.x")] / tr.body(s.a).r_ref
-    T_weight = sum(-b.mass * g * b.center[0] for b in tr.bodies if b.translation and b.frame == "fixed")
+    T_weight = sum(-b.weight_mass * g * b.center[0] for b in tr.bodies if b.translation and b.frame == "fixed")
     # the linear model's centripetal term Ω²K_ω q̄ on the static twist: the centrifugal force follows a planet
     # that turns with the carrier but acts at its nominal point (the moment of the DC force at the displaced
     # point is second order and not in the model): a real, tiny term of the linear equations (~1e-6 T_out)
@@ -232,15 +232,15 @@ def static_checks(system) -> list[Check]:
 
 def total_weight(system) -> tuple[float, str]:
     """(weight [N], what it counts) of everything the model holds, from its mass matrix: the train's
-    translational masses (rᵀMr for a unit vertical translation r of the train, floating members carried
-    by their chains' ends included) and the case's shells (their total mass: the reduced M, fixed at
-    the feet, cannot show it)."""
+    translational masses (rᵀMr for a unit vertical translation r of the train) with the floating members
+    their chains' ends carry (in M, or as weight only, ``floating.carried``) and the case's shells (their
+    total mass: the reduced M, fixed at the feet, cannot show it)."""
     tr = system.train
     r = rigid_motion(system, "translate_Y", 0.0)
     case = tr.case
     if case is not None:
         r[system.index(f"case.{case.dof_names[0]}"):] = 0.0
-    m_train = float(r @ system.M @ r)
+    m_train = float(r @ system.M @ r) + sum(b.carried_mass for b in tr.bodies if b.translation)
     parts = f"train {m_train:.6g} kg"
     m_case = 0.0
     if case is not None and case.has_weight:
@@ -263,7 +263,7 @@ def weight_table(system) -> list[tuple[str, float, float, str]]:
     for b in tr.bodies:
         if b.translation:
             note = f"its own {own.get(b.name, b.mass):.4g} kg + {carried[b.name]:.4g} kg carried" if b.name in carried else ""
-            rows.append((b.name, b.mass, b.mass * g, note))
+            rows.append((b.name, b.weight_mass, b.weight_mass * g, note))
         elif b.name in own:
             ends = next((e for members, e in FLOATING_CHAINS if b.name in members), ())
             rows.append((b.name, own[b.name], own[b.name] * g, f"torsion only: counted in {' and '.join(ends)}, "

@@ -9,7 +9,7 @@ kept) and reports, per parameter value, the natural frequency nearest to each ex
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Callable
 
@@ -80,8 +80,9 @@ def run_isolator_map(cfg: GearboxConfig, parameter: str, values, case_factory: C
                      n_modes: int = 60, progress: bool = False) -> IsolatorMap:
     """Eigen-analysis for each isolator stiffness [N/m] (at cfg's count) or count (at cfg's stiffness).
 
-    ``case_factory(n_isolators, k_radial_N_m, c_radial_Ns_m) -> CaseSuperelement`` defaults to the
-    two-level reduced twin-layer case of :mod:`reduced_case`.
+    ``case_factory(cfg) -> case`` builds the case of a config; default :func:`mbs.api.load_case`, the one
+    route from a config to its case, so every ``[case]`` field (seat layout, rows, mass scale, a user's
+    ``case.file``) acts on the map.
     """
     if parameter not in ("isolator_stiffness_N_m", "n_isolators"):
         raise ConfigError("isolator-map: parameter must be isolator_stiffness_N_m or n_isolators")
@@ -90,20 +91,18 @@ def run_isolator_map(cfg: GearboxConfig, parameter: str, values, case_factory: C
         raise ConfigError("isolator-map --counts: isolator counts must be integers in [3, 18]")
     if parameter == "isolator_stiffness_N_m" and np.any(values <= 0):
         raise ConfigError("isolator-map --stiffness: isolator stiffness must be > 0")
-    if case_factory is None:
-        from reduced_case import default_case   # the reduced-case pipeline (gmsh, FE) only when no case is given
-
-        def case_factory(n, k, c):
-            return default_case(n_isolators=n, k_radial_N_m=k, c_radial_Ns_m=c)
-    base_case = case_factory(cfg.case.n_isolators, cfg.case.isolator_stiffness, cfg.case.isolator_damping)
-    base = api.build_system(cfg, case=base_case)
+    if cfg.case.file:
+        raise ConfigError("isolator-map: case.file fixes the isolators of its superelement; map a case the config "
+                          "reduces (its [case] fields), or reduce the file's mesh with the isolators to map")
+    case_factory = case_factory or api.load_case
+    base = api.build_system(cfg, case=case_factory(cfg))
     loads = {b.name: b.info.get("load_N") for b in base.bearings if b.info.get("load_N") is not None}
     loads = {k: np.asarray(v) for k, v in loads.items()}
 
     def system_at(v):
-        n = int(v) if parameter == "n_isolators" else cfg.case.n_isolators
-        k = float(v) if parameter == "isolator_stiffness_N_m" else cfg.case.isolator_stiffness
-        return assemble(build_train(cfg, case_factory(n, k, cfg.case.isolator_damping), loads))
+        field = {"n_isolators": int(v)} if parameter == "n_isolators" else {"isolator_stiffness": float(v)}
+        cfg_v = cfg.with_changes(case=replace(cfg.case, **field))
+        return assemble(build_train(cfg_v, case_factory(cfg_v), loads))
 
     F, Z = modal_grid(values, system_at, n_modes, f"isolator map: {parameter}", progress)
     exc = {k: float(base.frequencies_Hz[k]) for k in EXCITATIONS if k in base.frequencies_Hz}

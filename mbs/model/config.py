@@ -34,7 +34,7 @@ from gearbox_base.units import ConfigError, to_si
 OVERRIDABLE = {
     "mass": "mass", "inertia": "inertia", "k_mesh": "stiffness", "c_mesh": "damping",
     "k_torsion": "torsional_stiffness", "k_support": "stiffness", "station": "length",
-    "inertia_transverse": "inertia",
+    "inertia_transverse": "inertia", "mass_carried": "mass",
 }
 
 

@@ -56,7 +56,7 @@ class Body:
     ----------
     name : str
     frame : {"carrier", "fixed"}
-    mass : float            translational mass [kg], with the floating members it carries (0: no H, V DOFs)
+    mass : float            translational mass [kg] (0: no H, V DOFs)
     inertia : float         polar moment of inertia [kg·m²] (0: no x DOF)
     r_ref : float           radius of the torsional line displacement x = r_ref·θ [m]
     center : (2,) array     nominal centre in the stage frame [m]
@@ -67,6 +67,8 @@ class Body:
     station : float         axial position (global X) of the reference point and the body's plane [m]
     tilt : bool             tilt DOFs ``rH``, ``rV`` [rad] (a member supported at two axial stations)
     inertia_transverse : float  I_d about a transverse axis through the reference point [kg·m²]
+    carried_mass : float    mass [kg] of members whose weight it carries but not their inertia (floating
+                            members under ``floating.carried = "weight"``): gravity acts on mass + carried_mass
     """
 
     name: str
@@ -84,11 +86,17 @@ class Body:
     station: float = 0.0    # axial position X of its reference point (and plane) [m]
     tilt: bool = False      # tilt DOFs rH, rV about its H and V axes (members held at two stations)
     inertia_transverse: float = 0.0   # I_d about a transverse axis through the reference point [kg·m²]
+    carried_mass: float = 0.0         # weight only, see the class docstring [kg]
 
     @property
     def dofs(self) -> tuple[str, ...]:
         return ((("x",) if self.torsion else ()) + (("H", "V") if self.translation else ())
                 + (("rH", "rV") if self.tilt else ()))
+
+    @property
+    def weight_mass(self) -> float:
+        """The mass [kg] gravity acts on at this body: its own and what it carries."""
+        return self.mass + self.carried_mass
 
     @property
     def m_eq(self) -> float:

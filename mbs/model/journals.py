@@ -64,7 +64,7 @@ def _carrier_bearings(b, d_shaft: float, film: _Film) -> None:
     shares without tilt); the static solution then replaces it."""
     cfg, stn = b.cfg, b.stations
     diff_planets = b.stages["differential"]["planets"]
-    wsum = (b.bodies["c"].mass + sum(b.bodies[p].mass for p in diff_planets) + b.bodies["s1"].mass) * cfg.operating.gravity
+    wsum = (b.bodies["c"].weight_mass + sum(b.bodies[p].mass for p in diff_planets) + b.bodies["s1"].mass) * cfg.operating.gravity
     span = stn.output_journal - stn.input_journal
     share_out = (stn.carrier - stn.input_journal) / span if cfg.coupling.carrier_tilt and span > 0 else 0.5
     for name, master, share, x_j in (("input", "case:in", 1.0 - share_out, stn.input_journal),

@@ -86,6 +86,10 @@ class Floating:
     support_stiffness: float = option(1.0e8, "stiffness", 0.0, 1e12, "radial support stiffness K_r1, K_s2, K_r2 of the "
                                       "floating members [N/m] (Lin & Parker 1999 order of bearing stiffness)", lo_open=True)
     damping_ratio: float = option(0.05, None, 0.0, 1.0, "damping ratio of coupling and support springs [-]")
+    carried: str = option("weight", None, doc="what the translating ends of each chain (r1/s2, r2/c) carry of its "
+                          "floating members: 'weight' (a static load: their tooth couplings float radially, so the "
+                          "ends do not carry their inertia at the mesh frequencies) or 'mass' (weight and "
+                          "translational inertia, as if rigidly held)", choices=("weight", "mass"))
 
 
 @dataclass(frozen=True)

@@ -2,7 +2,7 @@
 
 The paper gives no axial dimension.  The stations are derived from the case geometry
 (:class:`reduced_case.geometry.CaseGeometry`: the one the reduced case was built from, read from its
-provenance, or the default geometry for a rigid case) by the named rules below; each is recorded
+provenance, or the config's for a rigid case) by the named rules below; each is recorded
 as ``station.<name>`` and can be overridden in ``[overrides]``.  The journal stations are the bore
 masters' own positions when the case has them.
 """
@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gearbox_base.units import ConfigError
+from .case_rules import case_geometry_for
 
 
 @dataclass(frozen=True)
@@ -35,8 +36,9 @@ class Stations:
         return tuple(m for m, x in zip(names, d) if x <= d.min() + tol)
 
 
-def case_geometry(case):
-    """The geometry a reduced case was built from (its provenance), else the default geometry."""
+def case_geometry(case, cfg):
+    """The geometry a reduced case was built from (its provenance), else the config's
+    (:func:`mbs.model.case_rules.case_geometry_for`: a rigid case, a case file without one)."""
     from reduced_case.geometry import CaseGeometry
     d = dict(getattr(case, "provenance", {}) or {}).get("geometry") if case is not None else None
     if d:
@@ -45,13 +47,14 @@ def case_geometry(case):
         try:
             return CaseGeometry(**d)
         except TypeError:
-            pass     # a geometry of another version: fall back to the default rules
-    return CaseGeometry.from_gears()
+            pass     # a geometry of another version: fall back to the config's rules
+    return case_geometry_for(cfg)
 
 
-def derive_stations(case, face_width_differential: float, rec) -> Stations:
+def derive_stations(case, cfg, rec) -> Stations:
     """Stations from the case geometry; ``rec(key, value, unit, rule)`` records (and may override) each."""
-    g = case_geometry(case)
+    face_width_differential = cfg.differential.face_width
+    g = case_geometry(case, cfg)
     points = {k: np.asarray(v, float) for k, v in g.masters().items()}
     xyz = np.asarray(getattr(case, "master_xyz", np.zeros((0, 3))), float) if case is not None else np.zeros((0, 3))
     if xyz.size and np.any(xyz):     # a superelement that gives its masters' positions (all zero: not given)

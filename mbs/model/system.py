@@ -235,8 +235,8 @@ class Assembler:
                 Kw[h, h] = Kw[v, v] = b.mass
             # gravity along −V (fixed); in the carrier frame it turns at −Ω: lines at Ω/2π
             fg = np.zeros(n, complex)
-            fg[h] = 1j * b.mass * tr.gravity * np.exp(1j * b.axis_angle)
-            fg[v] = -b.mass * tr.gravity * np.exp(1j * b.axis_angle)
+            fg[h] = 1j * b.weight_mass * tr.gravity * np.exp(1j * b.axis_angle)
+            fg[v] = -b.weight_mass * tr.gravity * np.exp(1j * b.axis_angle)
             forcing.append((W / (2 * math.pi) if rotating else 0.0, fg))
             if rotating and tr.centrifugal and np.any(b.center):
                 fc = rot(b.axis_angle).T @ (b.mass * W ** 2 * b.center)

@@ -32,7 +32,7 @@ from .elements import Body, GearMesh, GearTrain, Load, Support, TorsionSpring
 from .journals import build_journal_bearings
 from .stage import mesh_phases, planet_angles, planet_ring_line, sun_planet_line
 from .train_rules import (Recorder, annulus, gamma_ring_sun, iso1328_profile_form, iso1328_total_pitch,
-                          shaft_diameter)
+                          planet_pin_diameter, shaft_diameter)
 from gearbox_base.units import ConfigError
 
 ECCENTRICITY_RULE = "F_r/2, F_r = 0.8·F_p (ISO 1328-1/-2, grade Q)"
@@ -95,7 +95,7 @@ def build_train(cfg: GearboxConfig, case=None, bearing_loads: dict | None = None
         return build_lumped_stage(cfg.lumped_stage, cfg.operating.gravity)
     kin = compound_kinematics(cfg)
     rec = Recorder([], dict(cfg.overrides), set())
-    b = _Build(cfg, kin, rec, derive_stations(case, cfg.differential.face_width, rec))
+    b = _Build(cfg, kin, rec, derive_stations(case, cfg, rec))
     d_shaft = rec("geometry.carrier_journal_diameter", shaft_diameter(kin.torque_out, cfg.masses.shaft_allowable_shear),
                   "m", "d = (16·T_out/(π·τ_allow))^(1/3)")
     _build_stage(b, "differential", cfg.differential, "carrier")
@@ -153,7 +153,7 @@ def _stage_bodies(b: _Build, sname: str, st, frame: str, g: _StageGeometry, spee
     r_root_s = G.root_radius(st.z_sun, mn, beta)
     r_root_p = G.root_radius(st.z_planet, mn, beta)
     r_root_r = G.root_radius(st.z_ring, mn, beta, internal=True)
-    d_pin = cfg.bearings.planet_pin_ratio * 2 * r_root_p
+    d_pin = planet_pin_diameter(st, cfg.bearings.planet_pin_ratio)
     ms, Is = annulus(rho, g.rs, cfg.masses.sun_bore_ratio * r_root_s, st.face_width)
     mp, Ip = annulus(rho, g.rp, d_pin / 2, st.face_width)
     mr, Ir = annulus(rho, r_root_r + cfg.masses.ring_rim_modules * mn, g.rr, st.face_width)
@@ -225,7 +225,7 @@ def _stage_meshes(b: _Build, sname: str, st, g: _StageGeometry, members: tuple, 
 # each chain of floating members and the two translating members at its ends, which carry its weight
 FLOATING_CHAINS = ((("g1", "f1"), ("r1", "s2")), (("g2", "f2"), ("r2", "c")))
 CARRIED_RULE = ("half the chain's floating members (g1+f1 | g2+f2) each: a floating sleeve hangs on the teeth "
-                "of the members it joins, so its weight and translational inertia ride on the chain's ends")
+                "of the members it joins (floating.carried: its weight, or its weight and translational inertia)")
 
 
 def _build_floating_members(b: _Build) -> None:
@@ -244,13 +244,15 @@ def _build_floating_members(b: _Build) -> None:
 
 
 def _hang_floating_members(b: _Build) -> None:
-    """The floating members have no supports of their own: the translating ends of each chain carry them
-    (their translational mass, hence their weight, is added to the ends' ``mass``)."""
+    """The floating members have no supports of their own: the translating ends of each chain carry them,
+    their weight only (``carried_mass``: a static load) or their weight and inertia (added to ``mass``)."""
+    as_mass = b.cfg.floating.carried == "mass"
     for members, ends in FLOATING_CHAINS:
         share = sum(b.floating_mass[m] for m in members) / len(ends)
         for end in ends:
-            body = b.bodies[end]
-            b.bodies[end] = replace(body, mass=body.mass + b.rec(f"mass_carried.{end}", share, "kg", CARRIED_RULE))
+            body, m = b.bodies[end], b.rec(f"mass_carried.{end}", share, "kg", CARRIED_RULE)
+            b.bodies[end] = replace(body, mass=body.mass + m) if as_mass else \
+                replace(body, carried_mass=body.carried_mass + m)
 
 
 def _build_carrier(b: _Build, d_shaft: float) -> None:

@@ -50,6 +50,11 @@ def iso1328_tolerances(cfg: GearboxConfig, grade: float | None = None) -> dict[s
     return out
 
 
+def planet_pin_diameter(stage, ratio: float) -> float:
+    """Planet journal (pin) diameter [m]: ``ratio`` × the planet's root diameter (``bearings.planet_pin_ratio``)."""
+    return ratio * 2 * G.root_radius(stage.z_planet, stage.module, stage.helix_angle)
+
+
 def shaft_diameter(torque: float, tau_allow: float) -> float:
     """Solid shaft diameter [m] from d = (16·T / (π·τ_allow))^(1/3)."""
     return (16.0 * abs(torque) / (math.pi * tau_allow)) ** (1.0 / 3.0)

@@ -104,7 +104,7 @@ def _applied_forces(system: LinearSystem, lay: CoordLayout) -> tuple[np.ndarray,
     for b in tr.bodies:
         g = next(gr for gr in lay.groups if gr[0] == b.name)
         if b.translation:
-            Fe[g[2][1]] -= b.mass * tr.gravity
+            Fe[g[2][1]] -= b.weight_mass * tr.gravity
     for ld in tr.loads:
         g = next(gr for gr in lay.groups if gr[0] == ld.body)
         Fe[g[2][-1]] += ld.torque

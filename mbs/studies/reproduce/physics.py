@@ -12,19 +12,25 @@ force at the encased mesh frequency, cω₂/k.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
+
+from ... import api
 
 EXCITATIONS = ("fH", "fp", "fr1", "fs2", "fm", "f2", "f1")
 MOVE = 5e-3
 
 
-def case_roots(n: int, k: float, c: float, scale: float = 1.0) -> np.ndarray:
-    """State-space eigenvalues [1/s] of the default case superelement (Im ≥ 0 kept)."""
+def case_roots(n: int, k: float, c: float, scale: float = 1.0, cfg=None) -> np.ndarray:
+    """State-space eigenvalues [1/s] of the case superelement of ``cfg`` (default: the paper's gearbox) with
+    ``n`` isolators of stiffness ``k`` [N/m] and damping ``c`` [N·s/m], its inner shell's mass scaled by
+    ``scale`` (Im ≥ 0 kept); built by :func:`mbs.api.load_case`, the one route to a case."""
     import scipy.linalg as sla
 
-    from reduced_case.case_file import geometry_shells
-    cs = geometry_shells().with_inner_mass(scale).with_isolators(n, k, c)
+    cfg = cfg or api.load_config()
+    cs = api.load_case(cfg.with_changes(case=replace(cfg.case, n_isolators=n, isolator_stiffness=k,
+                                                     isolator_damping=c, inner_shell_mass_scale=scale)))
     m = cs.n_dof
     A = np.zeros((2 * m, 2 * m))
     A[:m, m:] = np.eye(m)
