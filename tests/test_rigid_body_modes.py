@@ -71,7 +71,7 @@ def test_a_genuinely_soft_mode_is_not_rigid():
 
 
 def test_a_slow_whirl_is_growth_whatever_the_fast_roots():
-    """Unloaded carrier journals under the paper's Eq. 5 law whirl at Re λ ≈ +0.013 1/s, while the stiff
+    """Unloaded carrier journals under the paper's Eq. 5 law whirl at Re λ ≈ +0.015 1/s, while the stiff
     film roots reach |λ| ~ 1.7e7 1/s: the growth tolerance follows round-off (floor ~4e-6 1/s), not the
     fastest root (1e-8 of it would be 0.17 1/s and hide the whirl)."""
     s = api.build_system(loads('[case]\nmodel = "rigid"\n[operating]\ngravity = 0.0\n'
@@ -79,7 +79,8 @@ def test_a_slow_whirl_is_growth_whatever_the_fast_roots():
     md = run_modal(s)
     assert md.growth_floor_1_s < 1e-4 and np.abs(md.eigenvalues).max() > 1e6
     grow = [u["eigenvalue_real_1_s"] for u in md.unstable]
-    assert len(grow) >= 1 and min(grow) == pytest.approx(0.0132, rel=0.05)
+    assert len(grow) >= 1 and max(grow) == pytest.approx(0.0152, rel=0.05)
+    assert min(grow) > 10 * md.growth_floor_1_s                 # every growth named is far above round-off
 
 
 def test_default_gearbox_has_no_rigid_mode():

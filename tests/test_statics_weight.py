@@ -44,20 +44,21 @@ def test_foundation_carries_the_total_weight(which, default_system):
 
 
 def test_the_case_and_the_floating_members_are_in_the_weight(default_system):
-    """The default: train 583.8 kg (floating members 85.0 kg of it) + shells 918.1 + 1469.1 kg = 29.14 kN (29,145 N);
+    """The default: train 690.8 kg (floating members 85.0 kg, output shaft 107.1 kg of it) + shells 918.1 + 1469.1 kg
+    = 30.19 kN;
     before, the foundation carried the translating train bodies only (498.8 kg, 4.89 kN)."""
     tr = default_system.train
     own = {r[0][5:]: r[1] for r in tr.derivations if r[0].startswith("mass.")}
     floating = sum(own[m] for members, _ in FLOATING_CHAINS for m in members)
-    translating_own = sum(own[b.name] for b in tr.bodies if b.translation)
+    translating_own = sum(own[b.name] for b in tr.bodies if b.translation) + own["output_shaft"]
     W, parts = total_weight(default_system)
     m_train = sum(b.weight_mass for b in tr.bodies if b.translation)
     assert m_train == pytest.approx(translating_own + floating, rel=1e-12)    # each floating kg counted once
     assert sum(b.mass for b in tr.bodies if b.translation) == pytest.approx(translating_own, rel=1e-12)  # "weight"
-    assert floating == pytest.approx(85.0, abs=0.1) and translating_own == pytest.approx(498.8, abs=0.1)
+    assert floating == pytest.approx(85.0, abs=0.1) and translating_own == pytest.approx(498.8 + 107.1, abs=0.1)
     assert tr.case.mass_kg == pytest.approx(918.07 + 1469.07, abs=0.02)
     assert W == pytest.approx((m_train + tr.case.mass_kg) * tr.gravity, rel=1e-12)
-    assert W == pytest.approx(29145, abs=1) and "case" in parts
+    assert W == pytest.approx(30195, abs=1) and "case" in parts
     rows = {r[0]: r for r in weight_table(default_system)}
     assert rows["total"][2] == pytest.approx(W) and {"case.inner", "case.outer", "g1", "r1"} <= set(rows)
 

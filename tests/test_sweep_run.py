@@ -165,7 +165,7 @@ def test_local_cluster_equals_serial_bit_for_bit(reference, tmp_path):
 
 def test_failed_cases_are_recorded_and_do_not_stop_the_sweep(tmp_path):
     # without gravity the carrier journals are unloaded; the paper's Eq. 5 law then predicts a growing
-    # half-speed whirl of the carrier (Re λ ≈ +0.013 1/s) that the exact law does not (≈ −0.002 1/s): the
+    # half-speed whirl of the carrier (Re λ ≈ +0.015 1/s) that the exact law does not (≈ −0.002 1/s): the
     # Eq. 5 model is refused as unstable
     text = SWEEP.replace('"case.n_isolators" = [3, 18]',
                          '"coupling.carrier_bearing_coupling" = ["exact", "paper"]').replace(

@@ -66,7 +66,8 @@ def _carrier_bearings(b, d_shaft: float, film: _Film) -> None:
     diff_planets = b.stages["differential"]["planets"]
     wsum = (b.bodies["c"].weight_mass + sum(b.bodies[p].mass for p in diff_planets) + b.bodies["s1"].mass) * cfg.operating.gravity
     span = stn.output_journal - stn.input_journal
-    share_out = (stn.carrier - stn.input_journal) / span if cfg.coupling.carrier_tilt and span > 0 else 0.5
+    x_c = b.bodies["c"].station                           # the carrier body's mass centre (with its output shaft)
+    share_out = (x_c - stn.input_journal) / span if cfg.coupling.carrier_tilt and span > 0 else 0.5
     for name, master, share, x_j in (("input", "case:in", 1.0 - share_out, stn.input_journal),
                                       ("output", "case:out", share_out, stn.output_journal)):
         _journal(b, film, name, "c", master, np.zeros(2), "fixed", b.kin.omega_c, d_shaft,

@@ -107,6 +107,9 @@ class Masses:
     floating_rim_modules: float = option(8.0, None, 1.0, 50.0, "floating member radial thickness, in modules [-]")
     carrier_plate_ratio: float = option(0.3, None, 0.05, 2.0, "each carrier cheek plate thickness / stage face width [-]")
     output_shaft_length: float = option(1.0, "length", 0.0, 50.0, "free length of the output shaft to the load [m]", lo_open=True)
+    output_shaft: bool = option(True, None, doc="the carrier's output shaft inside the case, a solid steel cylinder of the "
+                                "journal diameter from the carrier's output cheek to the output journal, is part of the "
+                                "carrier body (its mass, inertia and mass centre; mass.output_shaft etc. overridable)")
     shaft_allowable_shear: float = option(40e6, "pressure", 0.0, 1e9, "allowable shear stress of the carrier shaft "
                                           "(diameter rule d = (16T/πτ)^(1/3)) [Pa]", lo_open=True)
 

@@ -272,9 +272,28 @@ def _build_carrier(b: _Build, d_shaft: float) -> None:
     Idc = rec("inertia_transverse.c", m_pl * ((dR + 0.6 * rp1) ** 2 + (d_shaft / 2) ** 2) / 4
               + m_pl * (t_plate ** 2 / 12 + (b_d / 2 + t_plate / 2) ** 2) + n1 * m_pin * (b_d ** 2 / 12 + dR ** 2 / 2),
               "kg·m²", "plates ¼m(ro²+ri²) + m(t²/12 + (b/2 + t/2)²) + pins m(b²/12 + R²/2), about the differential plane")
+    x_c, (m_s, x_s, I_s, Id_s) = b.stations.carrier, _output_shaft(b, d_shaft, b.stations.carrier + b_d / 2 + t_plate)
+    m = mc + m_s
+    x = rec("station.carrier_mass_centre", (mc * x_c + m_s * x_s) / m, "m", "carrier + output shaft: their mass centre")
+    Id = Idc + mc * (x_c - x) ** 2 + Id_s + m_s * (x_s - x) ** 2       # parallel axes to the common centre
     tilt = cfg.coupling.carrier_tilt
-    b.add(Body("c", "carrier", mc, Ic, dR, station=b.stations.carrier, tilt=tilt,
-               inertia_transverse=Idc if tilt else 0.0))
+    b.add(Body("c", "carrier", m, Ic + I_s, dR, station=x, tilt=tilt, inertia_transverse=Id if tilt else 0.0))
+
+
+def _output_shaft(b: _Build, d: float, x_start: float) -> tuple[float, float, float, float]:
+    """(mass [kg], mass centre station [m], polar inertia, transverse inertia about its own centre [kg·m²]) of
+    the carrier's output shaft: a solid cylinder of diameter ``d`` from ``x_start`` (the output cheek) to the
+    output journal; zeros without one (``masses.output_shaft = false``, or the journal not beyond the cheek)."""
+    L = b.stations.output_journal - x_start
+    if not b.cfg.masses.output_shaft or L <= 0:
+        return 0.0, x_start, 0.0, 0.0
+    rule = "solid steel cylinder of the journal diameter from the carrier's output cheek to the output journal"
+    m = b.rec("mass.output_shaft", b.cfg.material.density * math.pi * d ** 2 / 4 * L, "kg", rule)
+    x = b.rec("station.output_shaft", x_start + L / 2, "m", "the output shaft's mass centre, midway")
+    I = b.rec("inertia.output_shaft", m * d ** 2 / 8, "kg·m²", "solid cylinder ½m(d/2)²")
+    Id = b.rec("inertia_transverse.output_shaft", m * (3 * (d / 2) ** 2 + L ** 2) / 12, "kg·m²",
+               "solid cylinder m(3r² + L²)/12 about its centre")
+    return m, x, I, Id
 
 
 def _build_tooth_couplings(b: _Build, d_shaft: float) -> None:
