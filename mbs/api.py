@@ -37,10 +37,26 @@ def load_case(cfg: GearboxConfig):
     from reduced_case.superelement import CaseSuperelement
     if cfg.case.file:
         return check_case_masters(CaseSuperelement.load(cfg.case.file, "case.file"), cfg, cfg.case.file)
-    from reduced_case.case_file import geometry_shells
-    shells = geometry_shells(case_geometry_for(cfg)).with_inner_mass(cfg.case.inner_shell_mass_scale)
+    shells = _shells(cfg).with_inner_mass(cfg.case.inner_shell_mass_scale)
     return shells.with_isolators(cfg.case.n_isolators, cfg.case.isolator_stiffness, cfg.case.isolator_damping,
                                  seat_layout=cfg.case.seat_layout)
+
+
+def _shells(cfg: GearboxConfig):
+    """The level-1 shells of the config's case: of its own mesh (``case.mesh``), else of the twin-layer
+    geometry that follows its train."""
+    from reduced_case.case_file import geometry_shells, shells_for_mesh
+    if not cfg.case.mesh:
+        return geometry_shells(case_geometry_for(cfg))
+    from reduced_case.mesh_groups import mesh_source
+    src = mesh_source(cfg.case.mesh)
+    mesh = src.load()
+    layout = src.layout(mesh)
+    pins = [m for m in layout.master_names if m.startswith("m")]
+    if len(pins) != cfg.encased.n_planets:
+        raise ConfigError(f"case.mesh: {src.path.name} has {len(pins)} pin bores; the config's encased stage has "
+                          f"{cfg.encased.n_planets} planets (encased.n_planets)")
+    return shells_for_mesh(mesh, layout, provenance=src.provenance())
 
 
 def case_masters(cfg: GearboxConfig) -> tuple[str, ...]:

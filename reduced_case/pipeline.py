@@ -1,8 +1,9 @@
 """The reduction pipeline behind ``gearbox reduce``: a source -> mesh -> two-level reduction -> case file.
 
 A source is a geometry TOML (``[geometry]`` table, optional ``mesh_size``), an STL-import TOML
-(``[stl]`` table, see :func:`stl_mesh`), a mesh file (``.msh``, ``.inp``, ``.npz``) or nothing
-(the default case); a TOML may also give ``cutoff`` (Hz) and ``isolator_counts``.  The command
+(``[stl]`` table, see :func:`stl_mesh`), a mesh file (``.msh``, ``.inp``, ``.npz``, its groups named by the
+convention of :mod:`.mesh_groups`), a mesh TOML (``[mesh]`` table: a mesh file and the map of its own group
+names onto the convention) or nothing (the default case); a TOML may also give ``cutoff`` (Hz) and ``isolator_counts``.  The command
 line (:mod:`mbs.cli.reduce`) checks the options and calls :func:`reduce_case`.
 """
 from __future__ import annotations
@@ -21,6 +22,7 @@ from .case_file import DEFAULT_MESH, DEFAULT_MESH_SIZE, default_geometry, shells
 from .geometry import CaseGeometry
 from .gmsh_case import build_mesh
 from .mesh_check import InvertedElements
+from .mesh_groups import mesh_source
 from .mesh_io import import_stl, load_npz, read_mesh
 from .reduction import expand
 from .seats import (ALL_COUNTS, DEFAULT_C_RADIAL_NS_M, DEFAULT_K_RADIAL_N_M, DEFAULT_N_ISOLATORS, Isolators, Layout,
@@ -188,12 +190,12 @@ def _mesh_and_layout(source, d: dict, mesh_size_m, ui):
                                                                    if "mesh_size" in d else None))
         ui.update(task, completed=1, info=f"{Path(source).name} (STL): h = {h * 1000:.0f} mm, {mesh.n_nodes} nodes")
         return mesh, Layout.infer(mesh), dict(source=Path(source).name)
-    if source is None or Path(source).suffix.lower() == ".toml":
-        return _geometry_source(source, d, mesh_size_m, ui, task)
-    src = Path(source)
-    mesh = read_mesh(src)
-    ui.update(task, completed=1, info=f"{src.name}: {mesh.n_nodes} nodes")
-    return mesh, Layout.infer(mesh), dict(source=src.name)
+    if "mesh" in d or (source is not None and Path(source).suffix.lower() != ".toml"):
+        src = mesh_source(source)              # a mesh file with the convention's names, or a mesh TOML mapping them
+        mesh = src.load()
+        ui.update(task, completed=1, info=f"{src.path.name}: {mesh.n_nodes} nodes")
+        return mesh, src.layout(mesh), src.provenance()
+    return _geometry_source(source, d, mesh_size_m, ui, task)
 
 
 class _PhaseBars:

@@ -9,6 +9,7 @@ study needs -- e.g. 36 seats for 3, 6, ..., 18.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, replace
 from fractions import Fraction
 from functools import lru_cache
@@ -32,7 +33,7 @@ ALL_COUNTS = tuple(range(N_MIN, N_MAX + 1))   # isolator counts whose seats the 
 #: 20 deg pitch for 18) nearest to the bottom of the case (-Y), ties towards +Z: a cradle, the same
 #: as "even" at the largest count
 SEAT_PATTERNS = ("even", "bottom")
-MASTER_ORDER = ("in", "out", "m1", "m2", "m3", "m4", "m5")
+MASTER_ORDER = ("in", "out", "m1", "m2", "m3", "m4", "m5")     # the paper's gearbox (five encased planets)
 
 
 @lru_cache(maxsize=None)
@@ -137,9 +138,12 @@ class Layout:
         group; seat radii = mean radial distance of the seat groups from the X axis; one
         isolator row at the mid-length of ``seat_inner`` unless ``rows_x`` is given."""
         names, xyz = [], []
-        for k in MASTER_ORDER:
+        pins = sorted((int(g[6:]) for g in mesh.surfaces if re.fullmatch(r"bore_m\d+", g)))
+        order = ("in", "out") + tuple(f"m{j}" for j in pins)
+        for k in order:
             if f"bore_{k}" not in mesh.surfaces:
-                raise ConfigError(f"mesh: missing bore group 'bore_{k}' (need {', '.join('bore_' + n for n in MASTER_ORDER)})")
+                raise ConfigError(f"mesh: missing bore group 'bore_{k}' (need bore_in, bore_out and one bore_m<j> "
+                                  "per encased planet)")
             ids, w = surface_node_weights(mesh.nodes, mesh.surfaces[f"bore_{k}"])
             names.append(k)
             xyz.append((mesh.nodes[ids] * w[:, None]).sum(0) / w.sum())

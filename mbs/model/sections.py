@@ -178,6 +178,9 @@ class Case:
     isolator_damping: float = option(DEFAULT_C_RADIAL_NS_M, "damping", 0.0, 1e10, "radial isolator damping [N·s/m] (paper 6.6e5)",
                                      plausible=(1e2, 1e7, "elastomer isolators"))
     file: str = option("", None, doc="path of a reduced-case .npz to use instead of the default twin-layer case")
+    mesh: str = option("", None, doc="your own case mesh, reduced here and seated with this [case]'s isolators: a .msh "
+                       "or .inp whose groups carry the twin-layer convention's names, or a mesh TOML mapping its own "
+                       "names onto them (reduced_case.mesh_groups)")
     inner_shell_mass_scale: float = option(1.0, None, 0.1, 10.0, "uniform density factor of the inner shell of the "
                                            "default twin-layer case (sensitivity studies) [-]")
     isolator_rows: tuple = option((), "length", 0.0, 10.0, "axial positions of the isolator rings of the default "
@@ -188,6 +191,9 @@ class Case:
                               "nearest to the bottom: a cradle; = 'even' at 18)", choices=("even", "bottom"))
 
     def validate(self, path):
+        if self.file and self.mesh:
+            raise ConfigError(f"{path}.mesh: give either a case file (reduced, its isolators fixed) or a case mesh "
+                              f"(reduced here with the config's isolators), not both")
         if not self.file:
             return
         defaults = type(self)()

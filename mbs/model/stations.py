@@ -62,8 +62,13 @@ def derive_stations(case, cfg, rec) -> Stations:
     x_d = rec("station.differential", g.wall + face_width_differential / 2, "m",
               "differential ring against the input end plate: inner face (wall) + b_diff/2")
     web_out = g.web_x + g.web_thickness / 2
-    x_e = rec("station.encased", 0.5 * (web_out + g.inner_length - g.wall), "m",
-              "encased gears centred between the carrier web (fixed carrier) and the output end plate")
+    pins = [x for m, x in points.items() if m.startswith("m")]
+    if case is not None and not (getattr(case, "provenance", {}) or {}).get("geometry") and pins:
+        x_e = rec("station.encased", float(np.mean([p[0] for p in pins])), "m",
+                  "the pin bores' mid-plane (a case mesh of your own: its bore masters)")
+    else:
+        x_e = rec("station.encased", 0.5 * (web_out + g.inner_length - g.wall), "m",
+                  "encased gears centred between the carrier web (fixed carrier) and the output end plate")
     x_c = rec("station.carrier", x_d, "m", "carrier mass centre: cheek plates and pins centred on the differential planets")
     x_in = rec("station.input_journal", float(points["in"][0]) if "in" in points else 0.0, "m",
                "input bore master of the case")
