@@ -117,15 +117,24 @@ class LinearSystem:
 
     def mesh_rhs_lines(self, q_static: np.ndarray | None) -> Lines:
         """Σ_j −w_j [Δk_j(t)·(w_j·q̄) + k_j(t) ε_j(t) + c_j ε̇_j(t)] as vector lines (paper Eq. 27 RHS)."""
-        total = Lines.zero((self.n,))
-        for m in self.meshes:
+        if not self.meshes:
+            return Lines.zero((self.n,))
+        fs, amps, cols = [], [], []
+        for j, m in enumerate(self.meshes):
             k = m.stiffness_lines()
             _, dk = k.split_dc()
             scalar = k.times(m.eps) + m.eps.derivative().times(Lines.from_pairs([0.0], [m.c]))
             if q_static is not None:
                 scalar = scalar + dk.times(Lines.from_pairs([0.0], [float(m.w @ q_static)]))
-            total = total + scalar.scale(-m.w)
-        return total
+            fs.append(scalar.freqs)
+            amps.append(scalar.amps)
+            cols.append(np.full(len(scalar.freqs), j))
+        # merged as one (lines × meshes) table, then onto the DOFs in one product
+        f, j = np.concatenate(fs), np.concatenate(cols)
+        table = np.zeros((len(f), len(self.meshes)), complex)
+        table[np.arange(len(f)), j] = np.concatenate(amps)
+        per_mesh = Lines.from_pairs(f, table, (len(self.meshes),))
+        return Lines(per_mesh.freqs, per_mesh.amps @ -np.array([m.w for m in self.meshes]))
 
 
 class Assembler:

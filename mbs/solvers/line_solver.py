@@ -8,110 +8,37 @@ few combinations of its DOFs — the rows of the bearings and supports on the bo
 translations, the pin bores carried to the gear plane by their rotations, the mean of the pins at
 the encased plane).  ``T`` (n_case × r, orthonormal) spans them; ``y = Tᵀ q_case`` are the
 interface coordinates.  The case's receptance comes from a once-computed state-space modal
-decomposition of the case alone (exact for non-proportional damping, e.g. the isolator dashpots)::
-
-    A = [[0, I], [−M⁻¹K, −M⁻¹C]] = V Λ V⁻¹   ⇒   H(ω) = P · diag(1/(iω − λ_r)) · Q,
-    P = V[:n_case, :],  Q = V⁻¹[:, n_case:] · M⁻¹,
-
-so each line needs only ``H_yy = Tᵀ H T`` (one GEMM over the modes for all lines), the case's
+decomposition of the case alone (:mod:`.case_modal`: exact for non-proportional damping, e.g. the
+isolator dashpots), ``H(ω) = P · diag(1/(iω − λ_r)) · Q``, so each line needs only ``H_yy = Tᵀ H T``
+(one real GEMM over the modes for all lines; its upper triangle when the case is symmetric), the case's
 dynamic stiffness at the interface ``Z_y = H_yy⁻¹`` (r × r) and a solve on the retained
 coordinates ``b`` = gear train + y, whose matrix is the train's own part (projected on T) plus
 ``Z_y``; a force on the case enters as ``Z_y Tᵀ H F_c``.  The whole case is recovered from the
 interface: ``q_c = H F_c − H T Z_y (Tᵀ H F_c − y)`` (skipped with ``interior=False``, which leaves
 ``q_c = T y``: exactly what every train element reads).  Cost per line O(n_b³ + 2 n_case·r²)
-instead of O(n³).  The modal inverse is checked against a direct solve at three frequencies when
-it is built; if the eigenvectors are too ill-conditioned for ``CHECK_TOL`` (near-defective damping)
-the direct path is used instead and that choice is recorded in ``info``.
+instead of O(n³); the sums over conjugate modes are taken as real products.  The modal inverse is
+checked against a direct solve at three frequencies when it is built; if the eigenvectors are too
+ill-conditioned for ``CHECK_TOL`` (near-defective damping) the direct path is used instead and that
+choice is recorded in ``info``.
 """
 from __future__ import annotations
 
-import hashlib
 import math
-from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
 
-CHECK_TOL = 1e-8          # relative error of the modal case receptance vs a direct solve
+from .case_modal import case_modal, interface_basis, mixed_product
+
 BATCH = 256               # lines per batched step
 INVERSE_CACHE_BYTES = 800 * 2 ** 20   # retained dynamic-stiffness inverses kept for repeated solves
-RANK_TOL = 1e-12          # singular values of the coupling rows below this (relative) span nothing
-_cache: "OrderedDict[str, _CaseModal | None]" = OrderedDict()
-_CACHE_SIZE = 8
 
 
-@dataclass
-class _CaseModal:
-    lam: np.ndarray           # (2 n,) state-space eigenvalues [1/s]
-    P: np.ndarray             # (n, 2 n)
-    Q: np.ndarray             # (2 n, n)
-    check_error: float
-
-
-def case_modal(M, K, C) -> _CaseModal | None:
-    """State-space decomposition of a substructure (cached by content), or None if it fails
-    the accuracy check."""
-    key = hashlib.sha1(b"".join(np.ascontiguousarray(a).tobytes() for a in (M, K, C))).hexdigest()
-    if key in _cache:
-        _cache.move_to_end(key)
-        return _cache[key]
-    n = len(M)
-    Minv = np.linalg.inv(M)
-    A = np.zeros((2 * n, 2 * n))
-    A[:n, n:] = np.eye(n)
-    A[n:, :n] = -Minv @ K
-    A[n:, n:] = -Minv @ C
-    lam, V = np.linalg.eig(A)
-    out = None
-    try:
-        Vinv = np.linalg.inv(V)
-    except np.linalg.LinAlgError:
-        pass
-    else:
-        P, Q = V[:n], Vinv[:, n:] @ Minv
-        wmax = float(np.abs(lam).max())
-        err = 0.0
-        rhs = np.random.default_rng(0).standard_normal((n, 3))
-        for w in (0.0, math.sqrt(wmax * max(np.abs(lam).min(), 1e-12)), 0.5 * wmax):
-            x_ref = np.linalg.solve(K - w * w * M + 1j * w * C, rhs)
-            x = P @ ((Q @ rhs) / (1j * w - lam)[:, None])
-            err = max(err, float(np.linalg.norm(x - x_ref) / np.linalg.norm(x_ref)))
-        if err <= CHECK_TOL:
-            out = _CaseModal(lam, P, Q, err)
-    _cache[key] = out
-    while len(_cache) > _CACHE_SIZE:
-        _cache.popitem(last=False)
-    return out
-
-
-def interface_basis(blocks, n_case: int) -> np.ndarray:
-    """Orthonormal basis (n_case × r) of the case-DOF space that the matrices in ``blocks`` touch:
-    each block is an (·, n_case) array of rows acting on (or reached from) the case DOFs."""
-    rows = []
-    for b in blocks:
-        b = b[np.any(b != 0, axis=1)]
-        if b.size:
-            rows.append(b / np.abs(b).max())
-    if not rows:
-        return np.zeros((n_case, 0))
-    A = np.vstack(rows)
-    # the row space of a tall A from a random sketch of its range (rank ≪ n_case): exact once the sketch
-    # has more columns than the rank, which the loop makes sure of
-    rng = np.random.default_rng(12345)
-    k = min(64, n_case)
-    while True:
-        Y = A.T @ rng.standard_normal((A.shape[0], k))
-        U, sv, _ = np.linalg.svd(Y, full_matrices=False)
-        r = int(np.sum(sv > RANK_TOL * sv[0])) if sv[0] > 0 else 0
-        if r < k - 8 or k >= n_case:
-            break
-        k = min(2 * k, n_case)
-    Q = U[:, :r]
-    if np.abs(A - (A @ Q) @ Q.T).max() > 1e-10 * np.abs(A).max():   # the sketch missed a direction
-        _, sv, Vt = np.linalg.svd(A, full_matrices=False)
-        r = int(np.sum(sv > RANK_TOL * sv[0]))
-        Q = Vt[:r].T
-    return np.ascontiguousarray(Q)
+def _as_index(ix: np.ndarray):
+    """A slice for a contiguous ascending index array, else the array."""
+    if len(ix) and np.array_equal(ix, np.arange(ix[0], ix[0] + len(ix))):
+        return slice(int(ix[0]), int(ix[0]) + len(ix))
+    return ix
 
 
 @dataclass
@@ -138,23 +65,29 @@ class LineSolver:
         if len(cd) == 0 or self.case_matrices is None:
             return
         Mc, Kc, Cc = self.case_matrices
-        # the rest of the model: everything but the case's own matrices
-        Kt, Mt, Dt = self.K.copy(), self.M.copy(), self.D.astype(complex if np.iscomplexobj(self.D) else float).copy()
-        cc = np.ix_(cd, cd)
-        Kt[cc] -= Kc
-        Mt[cc] -= Mc
-        Dt[cc] -= Cc
-        other = np.setdiff1d(np.arange(n), cd)
+        self._other, self._cd = np.setdiff1d(np.arange(n), cd), cd
+        # contiguous DOF ranges (the assembler puts the case last) index as views, not fancy copies
+        other, self._c = _as_index(self._other), _as_index(cd)
+        self._o = other
+        # the rest of the model reaches the case through its case columns and rows (the case's own
+        # matrices taken out of the case block)
+        rest = [(A, B) for A, B in ((self.K, Kc), (self.M, Mc), (self.D, Cc))]
+
         def case_blocks(mats):
+            """The nonzero rows of every block of ``mats`` acting on (or reached from) the case DOFs."""
             out = []
-            for A in mats:
-                for B in (A[:, cd], A[cd, :].T):
-                    out += [B.real, B.imag] if np.iscomplexobj(B) else [B]
+            for A, sub in mats:
+                Acc = self._block(A, self._c, self._c)
+                Acc = Acc - sub if sub is not None else Acc
+                for B in (self._block(A, other, self._c), Acc, self._block(A, self._c, other).T, Acc.T):
+                    for part in ((B.real, B.imag) if np.iscomplexobj(B) else (B,)):
+                        part = part[np.any(part != 0, axis=1)]
+                        if part.size:
+                            out.append(part)
             return out
         # the directions the periodic parts (``extra``) touch come first, so that they stay few coordinates
-        T1 = interface_basis(case_blocks(self.extra), len(cd))
-        rest = [b - (b @ T1) @ T1.T for b in case_blocks((Kt, Mt, Dt))]
-        T2 = interface_basis(rest, len(cd))
+        T1 = interface_basis(case_blocks([(A, None) for A in self.extra]), len(cd))
+        T2 = interface_basis([b - (b @ T1) @ T1.T for b in case_blocks(rest)], len(cd))
         T = np.hstack([T1, T2 - T1 @ (T1.T @ T2)])
         T, _ = np.linalg.qr(T) if T.shape[1] else (T, None)
         if T.shape[1] == len(cd):
@@ -164,17 +97,28 @@ class LineSolver:
         if modal is None:
             self.info.update(reason="case state-space modes too ill-conditioned")
             return
-        self._modal = modal
-        self._other, self._cd, self._T = other, cd, T
+        self._modal, self._T = modal, T
         r = T.shape[1]
-        nb = len(other) + r
+        nb = len(self._other) + r
         self._nb, self._r = nb, r
-        self._bb = [self.project(A) for A in (Kt, Mt, Dt)]
-        P, Q = modal.P, modal.Q
-        self._TP, self._QT = T.T @ P, Q @ T                                  # (r, 2n), (2n, r)
-        self._Hyy = np.einsum("cr,rd->rcd", self._TP, self._QT).reshape(len(modal.lam), r * r)
+        self._bb = [self.project(A, sub) for A, sub in rest]
+        TP, QT = T.T @ modal.P, modal.Q @ T                                   # (r, 2n), (2n, r)
+        self._TP, self._QT = TP, QT
+        # per mode the r × r matrix of H_yy, as real rows; its upper triangle when the case is symmetric
+        sym = modal.symmetric
+        iu = np.triu_indices(r) if sym else np.unravel_index(np.arange(r * r), (r, r))
+        self._Hidx = iu
+        self._Hstack = modal.real_stack(TP[iu[0]].T * QT[:, iu[1]])
+        self._Pstack = modal.real_stack(modal.P.T)                          # (2n, n_case)
         self.info.update(path="condensed", n_case=len(cd), n_coupled=r, n_retained=nb,
                          case_check_error=modal.check_error)
+
+    @staticmethod
+    def _block(A, rows, cols):
+        """A[rows, cols] for index arrays or slices (a slice gives a view or a one-sided fancy copy)."""
+        if isinstance(rows, slice) or isinstance(cols, slice):
+            return A[rows, cols]
+        return A[np.ix_(rows, cols)]
 
     @classmethod
     def for_system(cls, K, M, D, system, extra=()) -> "LineSolver":
@@ -194,14 +138,16 @@ class LineSolver:
     def n_retained(self) -> int:
         return self._nb if self.condensed else len(self.M)
 
-    def project(self, A: np.ndarray) -> np.ndarray:
+    def project(self, A: np.ndarray, sub: np.ndarray | None = None) -> np.ndarray:
         """An (n, n) matrix on the retained coordinates (exact for matrices whose case rows and columns
-        lie in the interface space)."""
+        lie in the interface space); ``sub`` is taken from its case block first."""
         if not self.condensed:
             return A
-        o, cd, T = self._other, self._cd, self._T
-        top = np.hstack([A[np.ix_(o, o)], A[np.ix_(o, cd)] @ T])
-        bottom = np.hstack([T.T @ A[np.ix_(cd, o)], T.T @ A[np.ix_(cd, cd)] @ T])
+        o, c, T = self._o, self._c, self._T
+        Acc = self._block(A, c, c)
+        Acc = Acc - sub if sub is not None else Acc
+        top = np.hstack([self._block(A, o, o), self._block(A, o, c) @ T])
+        bottom = np.hstack([T.T @ self._block(A, c, o), T.T @ Acc @ T])
         return np.vstack([top, bottom])
 
     def to_retained(self, X: np.ndarray) -> np.ndarray:
@@ -220,23 +166,38 @@ class LineSolver:
         X[:, self._cd] = Xb[:, k:] @ self._T.T
         return X
 
-    def dynamic_matrices(self, w: np.ndarray) -> np.ndarray:
-        """S(ω) (L, n_b, n_b) on the retained coordinates for angular frequencies ω [rad/s] (any sign)."""
+    def dynamic_matrices(self, w: np.ndarray, H: np.ndarray | None = None) -> np.ndarray:
+        """S(ω) (L, n_b, n_b) on the retained coordinates for angular frequencies ω [rad/s] (any sign);
+        ``H``: the case's interface receptance at ω if already known (:meth:`case_receptance`)."""
         w = np.asarray(w, float)
         w2, jw = (w ** 2)[:, None, None], 1j * w[:, None, None]
         if not self.condensed:
             return self.K[None] - w2 * self.M[None] + jw * self.D[None]
         S = self._bb[0][None] - w2 * self._bb[1][None] + jw * self._bb[2][None]
         k = len(self._other)
-        S[:, k:, k:] += np.linalg.inv(self._Hyy_of(w))
+        S[:, k:, k:] += np.linalg.inv(self.case_receptance(w)[1] if H is None else H)
         return S
 
     def _g(self, w):
         return 1.0 / (1j * np.asarray(w, float)[:, None] - self._modal.lam[None, :])      # (L, 2 n_case)
 
+    def case_receptance(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(g, H_yy): the case's modal weights 1/(iω − λ_r) (L, 2 n_case) and its receptance on the
+        interface coordinates (L, r, r) at ω [rad/s]."""
+        g = self._g(w)
+        r, (i, j) = self._r, self._Hidx
+        h = mixed_product(self._modal.coefficients(g), self._Hstack)
+        H = np.empty((len(g), r, r), complex)
+        H[:, i, j] = h
+        H[:, j, i] = h
+        return g, H
+
     def _Hyy_of(self, w):
-        r = self._r
-        return (self._g(w) @ self._Hyy).reshape(len(w), r, r)
+        return self.case_receptance(w)[1]
+
+    def _case_motion(self, z):
+        """q_c = P z for modal weights z (L, 2 n_case)."""
+        return mixed_product(self._modal.coefficients(z), self._Pstack)
 
     def retained_force(self, w: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, dict]:
         """(F_b (L, n_b), state for :meth:`expand`) of full forcing amplitudes F (L, n) at ω [rad/s].
@@ -267,8 +228,9 @@ class LineSolver:
                 state = {"Fc": None, "fy": fy}
         return Fb, state
 
-    def expand(self, w: np.ndarray, Xb: np.ndarray, state: dict, interior: bool = True) -> np.ndarray:
-        """(L, n) solution on every DOF from the retained solution (``interior``: recover the case)."""
+    def expand(self, w: np.ndarray, Xb: np.ndarray, state: dict, interior: bool = True, gH=None) -> np.ndarray:
+        """(L, n) solution on every DOF from the retained solution (``interior``: recover the case;
+        ``gH``: :meth:`case_receptance` at ω if already known)."""
         if not self.condensed:
             return Xb
         X = self.from_retained(Xb)
@@ -276,19 +238,17 @@ class LineSolver:
             return X
         k = len(self._other)
         y = Xb[:, k:]
-        g = self._g(w)
-        Zy = state.get("Zy")
-        if Zy is None:
-            Zy = np.linalg.inv(self._Hyy_of(w))
+        interior_load = state.get("Fc") is not None
         # the case sees its interior loads F_i and, through the interface, the force that holds it at y:
         # q_c = H F_i + H T f_y with f_y = Z_y (y − Tᵀ H F_i) (the interface forcing T f_y' is part of it)
-        if state.get("Fc") is not None:
-            fy = np.einsum("lcd,ld->lc", Zy, y - state["TyHF"])
-            z = state["gq"] + g * (fy @ self._QT.T)
-        else:
-            fy = np.einsum("lcd,ld->lc", Zy, y)
-            z = g * (fy @ self._QT.T)
-        X[:, self._cd] = z @ self._modal.P.T
+        yi = y - state["TyHF"] if interior_load else y
+        g, H = self.case_receptance(w) if gH is None else gH
+        Zy = state.get("Zy")
+        fy = np.einsum("lcd,ld->lc", Zy, yi) if Zy is not None else np.linalg.solve(H, yi[..., None])[..., 0]
+        z = g * (fy @ self._QT.T)
+        if interior_load:
+            z += state["gq"]
+        X[:, self._cd] = self._case_motion(z)
         return X
 
     def solve(self, freqs: np.ndarray, F: np.ndarray, interior: bool = True, cache: bool = False) -> np.ndarray:

@@ -18,8 +18,8 @@ class SingularSystemError(ValueError):
     """The mean stiffness has a null space: some rigid-body motion is unrestrained."""
 
 
-def _check_regular(system: LinearSystem) -> None:
-    dc, _ = (system.forces + system.mesh_rhs_lines(None)).split_dc()
+def _check_regular(system: LinearSystem, mesh_dc: np.ndarray) -> None:
+    dc = system.forces.split_dc()[0] + mesh_dc
     try:
         q = np.linalg.solve(system.K, dc)
         ok = np.linalg.norm(system.K @ q - dc) <= 1e-8 * max(np.linalg.norm(dc), 1e-30) and np.all(np.isfinite(q))
@@ -35,8 +35,8 @@ def static_state(system: LinearSystem, solver: FrameSolver | None = None) -> Lin
     frame —, centrifugal forces, position errors) with the mean mesh stiffness: lines at 0, fH, 2fH, ...
     Its DC line is X̄ of Eq. 27.  With a constant bearing law this is ``K⁻¹F_DC`` plus the rotating-weight
     line; with the exact law the carrier's weight reaches the case as the DC it is."""
-    _check_regular(system)
     dc, _ = system.mesh_rhs_lines(None).split_dc()
+    _check_regular(system, dc)
     F = system.forces + Lines.from_pairs([0.0], dc[None, :], (system.n,))
     return (solver or FrameSolver(system)).solve(F)
 
