@@ -1,10 +1,11 @@
 """Harmonic balance of the periodic system on its line set: the engine of the exact periodic solver.
 
 Unknowns.  The periodic terms (mesh stiffness fluctuation Δk_j(t)·w_j w_jᵀ, the carrier-angle
-harmonics of the bearing law) read and load only a few of the line solver's retained coordinates,
-``E`` (the gear DOFs and the carrier-journal interfaces: ~50 of ~63 on the reduced default).  With
-y the periodic force on E and G_l = (H̄(ω_l)⁻¹)[E, E] the mean system's receptance there, the steady
-state on a line set S is
+harmonics of the bearing law) read and load only a few directions of the line solver's retained
+coordinates: ``E`` (n_b × m, orthonormal), the rank of the bearing law's periodic part first (12 on the
+reduced default: its factorised preconditioner works on those), then the mesh vectors beyond it (28 in
+all; the coordinates they touch were ~50 of ~63).  With y the periodic force on E and
+G_l = Eᵀ H̄(ω_l)⁻¹ E the mean system's receptance there, the steady state on a line set S is
 
     y = P(X⁰_E + G y),    X⁰ = H̄⁻¹F,
 
@@ -40,33 +41,43 @@ def _keys(f):
 
 @dataclass
 class PeriodicTerms:
-    """The periodic parts of one system on the retained coordinates' subset E."""
+    """The periodic parts of one system on the directions E of the retained coordinates."""
 
-    E: np.ndarray             # retained coordinates touched
+    E: np.ndarray             # (n_b, m) orthonormal: the bearing law's directions first, then the meshes'
     W: np.ndarray             # (J, m) mesh coupling vectors on E
     dk_f: list                # per mesh: harmonic frequencies [Hz]
     dk_a: list                # per mesh: complex amplitudes of Δk [N/m]
-    bearing: list             # [(f_h [Hz], K_h (m, m), C_h (m, m))] complex
+    bearing: list             # [(f_h [Hz], K_h (m, m), C_h (m, m))] complex, zero outside ef
+    ef: np.ndarray = None     # positions in E that the bearing law's periodic part reads and loads
 
     @classmethod
     def of(cls, pm, ls) -> "PeriodicTerms":
+        from .frame import periodic_basis
         sysm = pm.system
         W = ls.to_retained(np.array([m.w for m in sysm.meshes]).reshape(-1, sysm.n)).real if pm.meshes \
             and sysm.meshes else np.zeros((0, ls.n_retained))
         harm = [(f, ls.project(K), ls.project(C)) for f, K, C in zip(pm.bearing_freqs, pm.bearing_K, pm.bearing_D)]
-        touched = np.any(W != 0, axis=0)
-        for _, K, C in harm:
-            for A in (K, C):
-                nz = A != 0
-                touched |= nz.any(axis=0) | nz.any(axis=1)
-        E = np.flatnonzero(touched)
+        Bf = periodic_basis([A for _, K, C in harm for A in (K, C)], ls.n_retained)
+        rest = W.T - Bf @ (Bf.T @ W.T)
+        Wn = np.abs(W).max(initial=0.0)
+        if len(W) and np.abs(rest).max(initial=0.0) > 1e-12 * Wn:
+            U, sv, _ = np.linalg.svd(rest, full_matrices=False)
+            rest = U[:, sv > 1e-12 * sv[0]]
+        else:
+            rest = np.zeros((ls.n_retained, 0))
+        E = np.ascontiguousarray(np.hstack([Bf, rest]))
+        r = Bf.shape[1]
+        bearing = []
+        for f, K, C in harm:
+            Kb, Cb = np.zeros((E.shape[1],) * 2, complex), np.zeros((E.shape[1],) * 2, complex)
+            Kb[:r, :r], Cb[:r, :r] = Bf.T @ K @ Bf, Bf.T @ C @ Bf      # exactly nothing on the mesh directions
+            bearing.append((f, Kb, Cb))
         dk = [d for d in pm.dk] if pm.meshes else []
-        return cls(E, W[:, E], [d.freqs for d in dk], [d.amps for d in dk],
-                   [(f, K[np.ix_(E, E)], C[np.ix_(E, E)]) for f, K, C in harm])
+        return cls(E, W @ E, [d.freqs for d in dk], [d.amps for d in dk], bearing, np.arange(r))
 
     @property
     def m(self) -> int:
-        return len(self.E)
+        return self.E.shape[1]
 
 
 class LineOperator:
@@ -101,6 +112,9 @@ class LineOperator:
                 if len(i):
                     self.bear.append((self._place([i], [out[i]], [np.ones(len(i))], [np.full(len(i), cj)],
                                                   [np.zeros(len(i), int)]), mats, w))
+        # the bearing products on the coordinates they touch only (~12 of ~50): zeros elsewhere
+        ef = terms.ef
+        self.bear_ef = [(A[np.ix_(ef, ef)], B[np.ix_(ef, ef)]) for _, (A, B, _), _ in self.bear]
 
     def _place(self, src, f_out, coef, conj, jj):
         """Index arrays of the terms: those landing on the set, and those outside (open outputs)."""
@@ -126,7 +140,7 @@ class LineOperator:
         """P(X_E) on the set (L, m); with ``open`` also (frequencies, amplitudes (·, m)) outside it."""
         L, m = len(self.keys), self.t.m
         Y = np.zeros((L, m), complex)
-        outside_f, outside_a = [], []
+        mesh_out, bear_out = None, []
         if self.mesh is not None and meshes:
             s = XE @ self.t.W.T                                   # (L, J) scalar mesh deflections
             J = s.shape[1]
@@ -138,41 +152,54 @@ class LineOperator:
             Y += Ys @ self.t.W
             if open and len(g["out_src"]):
                 v = s[g["out_src"], g["out_j"]]
-                v = g["out_coef"] * np.where(g["out_conj"], np.conj(v), v)
-                outside_f.append(g["out_f"])
-                outside_a.append(v[:, None] * self.t.W[g["out_j"]])
-        for g, (A, B, sgn), w in (self.bear if bearings else ()):
+                mesh_out = (g["out_f"], g["out_j"], g["out_coef"] * np.where(g["out_conj"], np.conj(v), v))
+        ef = self.t.ef
+        for (g, (_, _, sgn), w), (A, B) in (zip(self.bear, self.bear_ef) if bearings else ()):
             for key in ("", "out_"):
                 if key and not open:
                     continue
                 src = g[key + "src"]
                 if not len(src):
                     continue
-                V = XE[src]
+                V = XE[src][:, ef]
                 V = np.where(g[key + "conj"][:, None], np.conj(V), V)
                 c = -0.5 * (V @ A.T + 1j * sgn * w[src][:, None] * (V @ B.T))
                 if key:
-                    outside_f.append(g["out_f"])
-                    outside_a.append(c)
+                    bear_out.append((g["out_f"], c))
                 else:
-                    Y[g["dst"]] += c          # one line lands on one line within a group: no duplicates
+                    Y[np.ix_(g["dst"], ef)] += c          # one line lands on one line within a group
         Y[self.dc] = Y[self.dc].real
         if not open:
             return Y
-        if not outside_f:
-            return Y, np.zeros(0), np.zeros((0, m), complex)
-        f = np.concatenate(outside_f)
-        a = np.concatenate(outside_a)
-        uniq, inv = np.unique(f, return_inverse=True)
-        idx = (inv[:, None] * m + np.arange(m)[None, :]).ravel()
-        n_out = len(uniq) * m
-        out = (np.bincount(idx, a.real.ravel(), n_out) + 1j * np.bincount(idx, a.imag.ravel(), n_out)).reshape(-1, m)
+        return (Y, *self._merge_open(mesh_out, bear_out))
+
+    def _merge_open(self, mesh_out, bear_out):
+        """(frequencies, amplitudes (·, m)) of the products outside the set, merged per frequency; the
+        mesh products as scalars per (line, mesh) first, onto their coupling vectors once."""
+        m, ef = self.t.m, self.t.ef
+        fs = ([mesh_out[0]] if mesh_out is not None else []) + [f for f, _ in bear_out]
+        if not fs:
+            return np.zeros(0), np.zeros((0, m), complex)
+        uniq, inv = np.unique(np.concatenate(fs), return_inverse=True)
+        out = np.zeros((len(uniq), m), complex)
+        k = 0
+        if mesh_out is not None:
+            _, j, v = mesh_out
+            J = self.t.W.shape[0]
+            idx = inv[:len(v)] * J + j
+            n = len(uniq) * J
+            out += (np.bincount(idx, v.real, n) + 1j * np.bincount(idx, v.imag, n)).reshape(-1, J) @ self.t.W
+            k = len(v)
+        for f, c in bear_out:
+            rows = inv[k:k + len(f)]
+            k += len(f)
+            np.add.at(out, (rows[:, None], ef[None, :]), c)
         out[uniq == 0] = out[uniq == 0].real
-        return Y, uniq, out
+        return uniq, out
 
 
 class LineSet:
-    """The growing set of lines with, per line, the mean system's receptance on E (Z = H̄⁻¹[:, E]) and
+    """The growing set of lines with, per line, the mean system's receptance on E (Z = H̄⁻¹E) and
     the response to the forcing (X⁰ = H̄⁻¹F) on the retained coordinates."""
 
     BATCH = 512
@@ -181,7 +208,7 @@ class LineSet:
         self.ls, self.E = ls, E
         self.F = F                                                # forcing lines on the DOFs
         self.keys = np.zeros(0)
-        self.Z = np.zeros((0, ls.n_retained, len(E)), complex)
+        self.Z = np.zeros((0, ls.n_retained, E.shape[1]), complex)
         self.X0 = np.zeros((0, ls.n_retained), complex)
         self.add(F.freqs)
 
@@ -192,9 +219,9 @@ class LineSet:
             return np.arange(len(self.keys))
         Zs, X0s = [], []
         Fn = self.forcing_on_subset(new)
-        m, ls = len(self.E), self.ls
+        m, ls = self.E.shape[1], self.ls
         I = np.zeros((ls.n_retained, m + 1), complex)
-        I[self.E, np.arange(m)] = 1.0
+        I[:, :m] = self.E
         for s in range(0, len(new), self.BATCH):
             w = 2 * math.pi * new[s:s + self.BATCH]
             Fb, _ = ls.retained_force(w, Fn[s:s + self.BATCH])
@@ -224,11 +251,11 @@ class LineSet:
     @property
     def G(self):
         if getattr(self, "_G_for", None) is not self.Z:
-            self._G, self._G_for = self.Z[:, self.E, :], self.Z
+            self._G, self._G_for = self.E.T[None] @ self.Z, self.Z
         return self._G
 
     def XE(self, y):
-        return self.X0[:, self.E] + (self.G @ y[..., None])[..., 0]
+        return self.X0 @ self.E + (self.G @ y[..., None])[..., 0]
 
     def solution(self, y, interior: bool = True):
         """(L, n) amplitudes on the DOFs of X = H̄⁻¹(F + E y) (the case interior recovered)."""
@@ -245,10 +272,12 @@ class LineSet:
         return X
 
 
-def _admit(f_out, a_out, scale, prune):
+def _admit(f_out, a_out, scale, prune, E):
+    """The product lines (amplitudes on E) whose largest retained-coordinate amplitude passes the
+    threshold."""
     if not len(f_out):
         return np.zeros(0)
-    mag = np.abs(a_out).max(axis=1)
+    mag = np.abs(a_out @ E.T).max(axis=1)
     return f_out[mag >= prune * scale]
 
 
@@ -277,7 +306,7 @@ def solve_harmonic_balance(pm, F, tol: float = 1e-9, prune: float = 1e-9, max_pr
             r[at] = Mp.solve(r[at])
             y = y + r
         _, f_out, a_out = op.apply(lines.XE(y), open=True)
-        new = _admit(f_out, a_out, Fb_scale, prune)
+        new = _admit(f_out, a_out, Fb_scale, prune, terms.E)
         if not len(new):
             break
         where = lines.add(new)
@@ -293,12 +322,13 @@ def solve_harmonic_balance(pm, F, tol: float = 1e-9, prune: float = 1e-9, max_pr
     products, res = 0, math.inf
     for _ in range(refinements + 1):
         op = LineOperator(terms, lines.keys)
-        Mp = FramePreconditioner(op, lines.G)
-        factorizations += 1
+        if not np.array_equal(lines.keys, fact_keys):      # the set GMRES runs on, factorised once
+            Mp, fact_keys = FramePreconditioner(op, lines.G), lines.keys.copy()
+            factorizations += 1
         y, n_mv, res = _gmres(op, lines, y, tol, max_products - products, Mp)
         products += n_mv
         _, f_out, a_out = op.apply(lines.XE(y), open=True)
-        new = _admit(f_out, a_out, Fb_scale, prune)
+        new = _admit(f_out, a_out, Fb_scale, prune, terms.E)
         if not len(new) or products >= max_products:
             break
         where = lines.add(new)
@@ -317,7 +347,7 @@ def _gmres(op: LineOperator, lines: LineSet, y0, tol, max_products, Mp):
     L, m = y0.shape
     N = L * m
     G = lines.G
-    X0E = lines.X0[:, lines.E]
+    X0E = lines.X0 @ lines.E
     count = [0]
 
     def as_c(v):

@@ -1,6 +1,10 @@
-"""Exact periodic steady state on the reduced default case: time per steady state (issue 17: <= 10 s).
+"""Exact periodic steady state on the reduced default case: time per steady state (issue 17: <= 10 s;
+issue 29: <= 1 s quiet).
 
-    python3 tests/benchmarks/bench_exact.py [--repeat 5] [--baseline] [--case rigid|reduced]
+    python3 tests/benchmarks/bench_exact.py [--repeat 5] [--baseline] [--reference] [--case rigid|reduced]
+
+``--reference``: also the harmonic balance as it was before issue 29 (tests/reference_harmonic.py) on the
+same system in the same run, its median and the ratio.
 
 Prints the median over ``--repeat`` runs of :func:`mbs.solvers.exact.solve_periodic` (system built once,
 case shells cached), the line count, the GMRES residual and the time-domain residual, the CPU steal
@@ -27,6 +31,7 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 import numpy as np  # noqa: E402
 
@@ -54,11 +59,15 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--baseline", action="store_true", help="also run the previous algorithm once (minutes)")
+    ap.add_argument("--reference", action="store_true", help="also the pre-issue-29 harmonic balance, same run")
     ap.add_argument("--case", default="reduced", choices=("rigid", "reduced"))
     a = ap.parse_args()
     cfg = loads(f'[case]\nmodel = "{a.case}"\n')
     system = api.build_system(cfg)
     t = np.arange(80 * 32) / (system.frequencies_Hz["f1"] * 32)
+    from _machine import Machine
+    solve_periodic(system)                 # the case modes are cached after the first build
+    machine = Machine()
     times, s0 = [], steal_s()
     for _ in range(a.repeat):
         t0 = time.perf_counter()
@@ -69,7 +78,22 @@ def main():
     print(f"{a.case} case, {system.n} DOFs: exact steady state median {med:.2f} s (min {min(times):.2f}, max "
           f"{max(times):.2f}) over {a.repeat} runs; {len(sol.X.freqs)} lines, {sol.iterations} steps, GMRES residual "
           f"{sol.change:.1e}, time-domain residual {sol.residual:.1e}; CPU steal {100 * steal:.1f} %")
-    print(f"target <= 10 s: {'met' if med <= 10 else 'NOT met'}")
+    if a.reference:
+        import reference_harmonic
+        import mbs.solvers.exact as ex
+        fast = ex.solve_harmonic_balance
+        ex.solve_harmonic_balance = reference_harmonic.solve_harmonic_balance
+        tr = []
+        for _ in range(a.repeat):
+            t0 = time.perf_counter()
+            ex.solve_periodic(system)
+            tr.append(time.perf_counter() - t0)
+        ex.solve_harmonic_balance = fast
+        print(f"reference path (before issue 29) in the same run: median {statistics.median(tr):.2f} s over "
+              f"{a.repeat} runs -> ratio {statistics.median(tr) / med:.2f}x")
+    print(machine.report())
+    print(f"target <= 10 s: {'met' if med <= 10 else 'NOT met'}; issue 29 target <= 1 s: "
+          f"{'met' if med <= 1 else 'NOT met'}")
     if a.baseline:
         import _previous_periodic as prev
         t0 = time.perf_counter()
