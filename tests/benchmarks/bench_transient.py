@@ -90,6 +90,9 @@ from mbs.solvers.inertial import build_inertial_model  # noqa: E402
 from mbs.solvers.transient import TransientOptions, _initial_state  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _machine import Machine  # noqa: E402
 
 
 def system_for(case: str):
@@ -239,6 +242,7 @@ def main():
     t_end = n_steps * h
     print(f"case {a.case}: {system.n} linear DOFs, h = {h * 1e6:.3f} µs ({spp} steps per mesh period), {n_steps} steps, "
           f"t = {t_end * 1e3:.2f} ms; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    machine = Machine()
     ex = [exudyn_run(system, n_steps, h, a.coupling, a.case_coupling, a.rel_tol, a.case_force) for _ in range(a.repeat)]
     ex_wall = statistics.median(r[0] for r in ex)
     ex_cpu = statistics.median(r[1] for r in ex)
@@ -254,7 +258,10 @@ def main():
             runs = [floor_run(system, n_steps, h, variant) for _ in range(a.repeat)]
             c = statistics.median(r[1] for r in runs)
             print(f"  floor, {label}: median {1e6 * c / n_steps:.1f} µs/step CPU "
-                  f"({100 * c / ex_cpu:.0f} % of the real run)")
+                  f"({100 * c / ex_cpu:.0f} % of the real run; real / floor {ex_cpu / c:.1f}x)")
+        print(f"  issue 29 targets: <= 100 µs/step CPU: {'met' if ex_cpu / n_steps <= 100e-6 else 'NOT met'}; "
+              f"<= 2x the interface floor: {'met' if ex_cpu <= 2 * c else 'NOT met'}")
+    print(machine.report())
     if a.no_ivp:
         return
     for method in ("BDF", "Radau"):
