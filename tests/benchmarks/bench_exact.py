@@ -21,6 +21,12 @@ and LSC of the two within 1.7e-4 (the previous one stopped at a relative change 
 Measured 2026-12-18 02:35 on the quiet machine (load 1.3, steal 0.7 %), code of 6267e03: median 3.50 s
 (min 3.27, max 3.78) over 5 runs; 779 lines, 13 steps, GMRES residual 4.6e-12, time-domain residual
 1.2e-8: target met.
+Measured 2026-12-22 (issue 29: the harmonic balance on 28 directions, the bearing-law preconditioner
+factorised on its rank 12, balanced case modes), machine shared with two test runs: ``--reference`` at
+load 3.4: median 1.02 s (min 0.88) vs 2.48 s for the pre-issue-29 harmonic balance on today's line
+solver (2.4×); at load 5.5: 1.94 s vs 5.15 s (2.7×); interleaved with the code of d9479db at load ~6:
+1.74–1.79 s vs 4.99–5.32 s (2.9×).  777 lines, 13 steps, GMRES residual 4.7e-12.  The 1 s target needs
+a quiet machine (not measured quiet today).
 """
 from __future__ import annotations
 

@@ -14,9 +14,16 @@ reduced case Radau needs ~700 s for 10 ms simulated, so ``--ivp auto`` runs it o
 History, reduced default, 2-core machine:
 * before the tilting carrier and the exact carrier-journal law: 46 ms, 76 lines;
 * 2026-12-21 (issue 29 filed): 498 ms median of 9, 387 lines (quiet, load 0.5);
-* 2026-12-22, issue 29: see the commit message of the change (one solve per distinct sideband
-  frequency, the periodic law on its rank 12, sidebands through the train's modes, merged before the
-  case recovery, balanced case modes, mesh lines merged in one table).
+* 2026-12-22, issue 29 (one solve per distinct |sideband frequency|, the periodic law on its rank 12,
+  sidebands through the train's modes, merged before the case recovery, balanced case modes, mesh
+  lines merged in one table), machine shared with two test runs: ``--baseline`` at load 3.0: 205 ms
+  median of 9 (418 lines) vs 697 ms for the reference path in the same run (3.4×); at load 5–6,
+  interleaved with the code of d9479db (``run_fourier``): 242–262 ms vs 1004–1039 ms (4.1×).  Where the
+  rest goes (CPU, load ~3): the case interior recovered on 418 lines (a 836 × 764 × 382 real product,
+  ~18 ms), the case receptance at 488 sideband slots (~12 ms), the coupled sideband systems (77 of
+  84 × 84, ~9 ms), the factorised centre slots (~6 ms), the 18 × 18 interface solves (~5 ms), the
+  frame solver's setup (~25 ms), the static state (~10 ms) and the mesh lines (~5 ms): the 50 ms
+  target is not reached.
 """
 from __future__ import annotations
 

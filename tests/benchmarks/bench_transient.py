@@ -67,6 +67,19 @@ removing its state temporaries measured no gain).  So ≤ 40 µs/step is below w
 interface allows for a stiffness that changes every step: the API calls that change it already cost
 12–30 µs on top of a 12–18 µs C++ step.  solve_ivp in the same quiet run: reduced 65× (BDF), 125×
 (Radau); rigid 4.6× (BDF), 10.3× (Radau).
+
+Issue 29, 2026-12-22 (``--floor --periods 20 --repeat 3 --no-ivp``, load 2.6–6.5, steal ≤ 0.3 %): 77
+Exudyn coordinates (45 train + the 32 case DOFs the journals and pins reach, with the tilting carrier
+and the bore rotations), 351 case DOFs condensed; 230–240 µs/step CPU median (424 at load 3 in one run),
+floors 57–68 (C++ step + crossing) and 79–101 (+ the per-step API calls): real / floor 3.0–4.2×.
+EigenSparse instead of EXUdense: the same (230–236 vs 230–243 µs/step, floor 57 vs 61).  py-spy over
+the solves: Exudyn's C++ 46 % (≈ 2.5 modified-Newton iterations over 77 coordinates and the dense 32 × 32
+case blocks), the condensed case's step update 30 % (its 351-DOF products in ``_finalize`` 20 %, the
+predictor 6 %), the operator table 17 %.  Merging the case's kept block into the train's constant
+element saved 5 µs/step only (not kept).  What the issue's 100 µs/step needs: the case in Exudyn on the
+18 combinations the train reads (``mbs.solvers.line_solver`` finds them) instead of its 32 coupled DOFs
+(a rotated case basis in the inertial model; the condensation then carries the other 14 directions),
+and the condensed update as a diagonal recurrence.
 """
 from __future__ import annotations
 
