@@ -67,6 +67,19 @@ removing its state temporaries measured no gain).  So ≤ 40 µs/step is below w
 interface allows for a stiffness that changes every step: the API calls that change it already cost
 12–30 µs on top of a 12–18 µs C++ step.  solve_ivp in the same quiet run: reduced 65× (BDF), 125×
 (Radau); rigid 4.6× (BDF), 10.3× (Radau).
+
+Issue 29, 2026-12-22 (``--floor --periods 20 --repeat 3 --no-ivp``, load 2.6–6.5, steal ≤ 0.3 %): 77
+Exudyn coordinates (45 train + the 32 case DOFs the journals and pins reach, with the tilting carrier
+and the bore rotations), 351 case DOFs condensed; 230–240 µs/step CPU median (424 at load 3 in one run),
+floors 57–68 (C++ step + crossing) and 79–101 (+ the per-step API calls): real / floor 3.0–4.2×.
+EigenSparse instead of EXUdense: the same (230–236 vs 230–243 µs/step, floor 57 vs 61).  py-spy over
+the solves: Exudyn's C++ 46 % (≈ 2.5 modified-Newton iterations over 77 coordinates and the dense 32 × 32
+case blocks), the condensed case's step update 30 % (its 351-DOF products in ``_finalize`` 20 %, the
+predictor 6 %), the operator table 17 %.  Merging the case's kept block into the train's constant
+element saved 5 µs/step only (not kept).  What the issue's 100 µs/step needs: the case in Exudyn on the
+18 combinations the train reads (``mbs.solvers.line_solver`` finds them) instead of its 32 coupled DOFs
+(a rotated case basis in the inertial model; the condensation then carries the other 14 directions),
+and the condensed update as a diagonal recurrence.
 """
 from __future__ import annotations
 
@@ -90,6 +103,9 @@ from mbs.solvers.inertial import build_inertial_model  # noqa: E402
 from mbs.solvers.transient import TransientOptions, _initial_state  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _machine import Machine  # noqa: E402
 
 
 def system_for(case: str):
@@ -239,6 +255,7 @@ def main():
     t_end = n_steps * h
     print(f"case {a.case}: {system.n} linear DOFs, h = {h * 1e6:.3f} µs ({spp} steps per mesh period), {n_steps} steps, "
           f"t = {t_end * 1e3:.2f} ms; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    machine = Machine()
     ex = [exudyn_run(system, n_steps, h, a.coupling, a.case_coupling, a.rel_tol, a.case_force) for _ in range(a.repeat)]
     ex_wall = statistics.median(r[0] for r in ex)
     ex_cpu = statistics.median(r[1] for r in ex)
@@ -254,7 +271,10 @@ def main():
             runs = [floor_run(system, n_steps, h, variant) for _ in range(a.repeat)]
             c = statistics.median(r[1] for r in runs)
             print(f"  floor, {label}: median {1e6 * c / n_steps:.1f} µs/step CPU "
-                  f"({100 * c / ex_cpu:.0f} % of the real run)")
+                  f"({100 * c / ex_cpu:.0f} % of the real run; real / floor {ex_cpu / c:.1f}x)")
+        print(f"  issue 29 targets: <= 100 µs/step CPU: {'met' if ex_cpu / n_steps <= 100e-6 else 'NOT met'}; "
+              f"<= 2x the interface floor: {'met' if ex_cpu <= 2 * c else 'NOT met'}")
+    print(machine.report())
     if a.no_ivp:
         return
     for method in ("BDF", "Radau"):
