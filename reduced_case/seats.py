@@ -139,7 +139,8 @@ class Layout:
         isolator row at the mid-length of ``seat_inner`` unless ``rows_x`` is given."""
         names, xyz = [], []
         pins = sorted((int(g[6:]) for g in mesh.surfaces if re.fullmatch(r"bore_m\d+", g)))
-        order = ("in", "out") + tuple(f"m{j}" for j in pins)
+        gaps = sorted(set(range(1, (pins or [0])[-1] + 1)) - set(pins))
+        order = ("in", "out") + tuple(f"m{j}" for j in (pins + gaps if gaps else pins or [1]))
         for k in order:
             if f"bore_{k}" not in mesh.surfaces:
                 raise ConfigError(f"mesh: missing bore group 'bore_{k}' (need bore_in, bore_out and one bore_m<j> "

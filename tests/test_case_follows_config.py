@@ -36,3 +36,15 @@ def test_a_case_file_with_other_bores_is_one_line(tmp_path):
     with pytest.raises(ConfigError, match=r"case5.npz has 5 pin bores \(m1, m2, m3, m4, m5\); the config's encased "
                                           r"stage has 6 planets"):
         api.load_case(cfg)
+
+
+@pytest.mark.parametrize("toml, message", [
+    ("[encased]\nn_planets = 7\n", "encased.n_planets: equal spacing needs (z_sun + z_ring) divisible by n_planets; "
+                                    "(91+209)/7 is not an integer"),
+    ("[encased]\nn_planets = 12\n", "encased.n_planets: 12 planets of tip diameter"),
+    ("[encased]\nz_ring = 210\n", "encased.z_ring: coaxiality needs z_ring = z_sun + 2·z_planet = 209, got 210"),
+])
+def test_a_planet_count_the_geometry_forbids_is_one_line(toml, message):
+    with pytest.raises(ConfigError) as e:
+        loads(toml)
+    assert message in str(e.value) and "\n" not in str(e.value)

@@ -143,3 +143,12 @@ cyy = "10 N*s/m"
     err = [ln for ln in r.output.splitlines() if ln.startswith("error:")]
     assert len(err) == 1 and err[0].startswith("error: unstable: mode") and "Re λ" in err[0]
     assert not (tmp_path / "o").exists()
+
+
+def test_a_line_set_that_does_not_close_is_refused_in_one_line():
+    """The harmonic balance stops when its admitted lines outgrow the budget (a gearbox whose products do
+    not decay: examples/gearbox_4x6 at 2400 r/min grows 10,832 lines in 15 steps), before the memory."""
+    from mbs.solvers.exact import NotConverged, solve_periodic
+    cfg = loads(RIGID + "[solver]\nn_mesh_periods = 20\n")
+    with pytest.raises(NotConverged, match=r"line set grew to \d+ lines in \d+ admission steps .* use the fourier"):
+        solve_periodic(api.build_system(cfg), max_lines=60)

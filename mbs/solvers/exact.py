@@ -26,7 +26,7 @@ from ..model.lines import Lines
 from .response import Response
 from ..model.system import LinearSystem
 from .fourier import time_grid
-from .harmonic import solve_harmonic_balance
+from .harmonic import MAX_LINES, LineSetGrowth, solve_harmonic_balance
 from .line_solver import LineSolver
 from .modal import modes_of, rigid_body_basis, state_matrix
 
@@ -98,17 +98,26 @@ class PeriodicSolution:
 
 
 def solve_periodic(system: LinearSystem, tol: float = 1e-9, prune: float = 1e-9, meshes: bool = True,
-                   bearings: bool = True, admit_iterations: int = 40, gmres_products: int = 600) -> PeriodicSolution:
+                   bearings: bool = True, admit_iterations: int = 40, gmres_products: int = 600,
+                   max_lines: int = MAX_LINES) -> PeriodicSolution:
     """Harmonic-balance solution of the LPTV system (:mod:`.harmonic`): lines admitted by fixed-point
     steps while any product line exceeds ``prune`` × the largest forcing (at most ``admit_iterations``
     steps), then GMRES on the frozen line set to a relative residual ``tol`` (at most ``gmres_products``
-    operator products), with a final check that no line above the threshold is missing.  What the
+    operator products), with a final check that no line above the threshold is missing; a line set that
+    outgrows ``max_lines`` is refused (:class:`NotConverged`) before it exhausts the memory.  What the
     pruning leaves out is measured independently by the time-domain residual of the full LPTV equation
     (``PeriodicSolution.residual``)."""
     pm = PeriodicModel.of(system, meshes=meshes, bearings=bearings)
     F = system.forces + system.mesh_rhs_lines(None)
-    X, work, res = solve_harmonic_balance(pm, F, tol=tol, prune=prune, max_products=gmres_products,
-                                          admit_rounds=admit_iterations)
+    try:
+        X, work, res = solve_harmonic_balance(pm, F, tol=tol, prune=prune, max_products=gmres_products,
+                                              admit_rounds=admit_iterations, max_lines=max_lines)
+    except LineSetGrowth as e:
+        raise NotConverged(f"exact periodic solver: the line set grew to {e.n_lines} lines in {e.rounds} admission "
+                           f"steps (the paper's gearbox needs ~800): the products of the mesh stiffness and the "
+                           f"response do not fall below {prune:.0e} of the forcing within that budget; use the "
+                           f"fourier solver here, or a coarser [solver] "
+                           f"exact_tolerance (pruning more lines, with the time-domain residual it leaves)") from None
     if not res < tol:
         raise NotConverged(f"exact periodic solver: no convergence after {work['rounds']} admission steps and "
                            f"{work['products']} GMRES products (relative residual {res:.2e} > {tol:.0e}); check "

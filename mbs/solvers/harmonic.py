@@ -281,8 +281,21 @@ def _admit(f_out, a_out, scale, prune, E):
     return f_out[mag >= prune * scale]
 
 
+class LineSetGrowth(RuntimeError):
+    """The admitted line set outgrew its budget: the products do not decay below the pruning threshold."""
+
+    def __init__(self, n_lines: int, rounds: int):
+        super().__init__(f"{n_lines} lines after {rounds} admission steps")
+        self.n_lines, self.rounds = n_lines, rounds
+
+
+# lines the discovery may admit: 10 000 lines put the bearing-law preconditioner near 2.4e5 unknowns, far
+# beyond the paper's gearbox (~800 lines) and within the memory of its factor on 24 GB
+MAX_LINES = 10_000
+
+
 def solve_harmonic_balance(pm, F, tol: float = 1e-9, prune: float = 1e-9, max_products: int = 600,
-                           admit_rounds: int = 40, refinements: int = 3):
+                           admit_rounds: int = 40, refinements: int = 3, max_lines: int = MAX_LINES):
     """(X lines on the DOFs, work done {"rounds", "products", "lines", "factorizations"}, relative residual) —
     see the module docstring.  ``prune`` is relative to the largest forcing amplitude on the retained
     coordinates.  Every step is preconditioned by the exact bearing-law solve on the current line set
@@ -310,6 +323,8 @@ def solve_harmonic_balance(pm, F, tol: float = 1e-9, prune: float = 1e-9, max_pr
         if not len(new):
             break
         where = lines.add(new)
+        if len(lines.keys) > max_lines:
+            raise LineSetGrowth(len(lines.keys), rounds)
         y_new = np.zeros((len(lines.keys), terms.m), complex)
         y_new[where] = y
         pos = np.searchsorted(lines.keys, _keys(f_out))
