@@ -1,6 +1,9 @@
 """User text files read with one-line errors."""
 from __future__ import annotations
 
+import errno
+import os
+import stat
 import tomllib
 from pathlib import Path
 
@@ -16,10 +19,28 @@ def existing_file(path, field: str, what: str, empty_ok: bool = False) -> Path:
     if p.is_dir():
         raise ConfigError(f"{field}: {str(p)!r} is a directory; give {what}")
     if not p.is_file():
-        raise ConfigError(f"{field}: file {str(p)!r} does not exist")
+        raise ConfigError(f"{field}: {_not_a_file(p)}; give {what}")
     if not empty_ok and p.stat().st_size == 0:
         raise ConfigError(f"{field}: {p.name} is empty; give {what}")
     return p
+
+
+def _not_a_file(p: Path) -> str:
+    """Why ``p``, which is no regular file, cannot be read: missing, a dangling symlink, a symlink loop, a FIFO, a
+    device or a socket."""
+    try:
+        st = os.stat(p)
+    except OSError as e:
+        if e.errno == errno.ELOOP:
+            return f"{str(p)!r} is a symlink loop"
+        if p.is_symlink():
+            return f"{str(p)!r} is a symlink to {os.readlink(p)!r}, which does not exist"
+        if e.errno in (errno.ENOENT, errno.ENOTDIR):
+            return f"file {str(p)!r} does not exist"
+        return f"cannot access {str(p)!r} ({e.strerror})"
+    kind = ("a FIFO (named pipe)" if stat.S_ISFIFO(st.st_mode) else "a socket" if stat.S_ISSOCK(st.st_mode)
+            else "a device" if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode) else "not a regular file")
+    return f"{str(p)!r} is {kind}, not a regular file"
 
 
 def read_text_file(path, field: str, what: str = "a TOML file") -> str:

@@ -10,7 +10,6 @@ and one line when it ends, so that a log shows what a run is doing and how long 
 """
 from __future__ import annotations
 
-import os
 import sys
 import threading
 import time
@@ -20,10 +19,10 @@ __all__ = ["interval_s", "on_terminal", "duration", "status", "Progress", "track
 
 
 def interval_s() -> float:
-    try:
-        return max(0.0, float(os.environ.get("GEARBOX_PROGRESS_INTERVAL", "5")))
-    except ValueError:
-        return 5.0
+    """Seconds between plain progress lines: ``GEARBOX_PROGRESS_INTERVAL`` (>= 0; a bad value is a one-line
+    ConfigError naming it, not a silent 5 s), default 5."""
+    from .env import env_number
+    return env_number("GEARBOX_PROGRESS_INTERVAL", 5.0, 0.0, None, unit="s")
 
 
 def on_terminal() -> bool:

@@ -4,22 +4,35 @@ Inside the program every number is SI (m, kg, s, N, rad, Pa·s ...).  Users may
 write explicit unit strings in TOML files and on the command line, e.g.
 ``"350 N/um"``, ``"3000 rpm"``, ``"20 deg"``; :func:`to_si` turns them into SI
 floats after checking the dimension.  A bare number is taken as already SI.
+
+Numbers are read strictly, the same way in every file, option and environment variable
+(:func:`read_number`): the decimal separator is a point; a comma inside a number is refused with
+both readings ("120,5 mm": write 120.5 mm, not 1205 mm), except an unambiguous thousands grouping
+with two or more commas ("1,000,000"), which is accepted with an :class:`InputWarning`; NaN and
+infinity are refused.
 """
 from __future__ import annotations
 
 import math
+import re
+import warnings
 from functools import lru_cache
 
 import pint
 
-__all__ = ["ConfigError", "PlausibilityWarning", "SI_UNITS", "finite_positive", "to_si"]
+__all__ = ["ConfigError", "InputWarning", "PlausibilityWarning", "SI_UNITS", "finite_positive", "read_number",
+           "to_si"]
 
 
 class ConfigError(ValueError):
     """A bad user input.  The message is one line naming the field."""
 
 
-class PlausibilityWarning(UserWarning):
+class InputWarning(UserWarning):
+    """An accepted input read in a way its writer should know (one line naming the field and the reading)."""
+
+
+class PlausibilityWarning(InputWarning):
     """An accepted input outside the physically plausible range.  The message is one line naming the
     field, the value and the plausible range."""
 
@@ -73,10 +86,10 @@ def to_si(value, kind: str, field: str) -> float:
         raise ConfigError(f"{field}: expected a number or a quantity string, got a boolean")
     if isinstance(value, (int, float)):
         x = float(value)
-    elif isinstance(value, str) and _is_number(value.strip()):
-        x = float(value)            # a bare number in text (e.g. from the command line) is SI, like a number
     elif isinstance(value, str):
-        x = _parse(value, kind, field)
+        text = _without_grouping(value, field)
+        # a bare number in text (e.g. from the command line) is SI, like a number
+        x = float(text) if _is_number(text.strip()) else _parse(text, kind, field)
     else:
         raise ConfigError(f"{field}: expected a number or a quantity string like '350 N/um', got {type(value).__name__}")
     if not math.isfinite(x):
@@ -127,6 +140,58 @@ def _is_number(s: str) -> bool:
         return True
     except ValueError:
         return False
+
+
+# a number at the start of a text, commas and points allowed, then the rest (the unit)
+_LEADING = re.compile(r"^(?P<sign>\s*[+-]?)(?P<num>[0-9][0-9,]*(?:\.[0-9]*)?(?:[eE][+-]?[0-9]+)?)(?P<rest>.*)$", re.S)
+_GROUPED = re.compile(r"^[0-9]{1,3}(?:,[0-9]{3}){2,}(?:\.[0-9]*)?(?:[eE][+-]?[0-9]+)?$")
+
+
+def _without_grouping(text: str, field: str) -> str:
+    """``text`` with the commas of an unambiguous thousands grouping removed (said with an :class:`InputWarning`);
+    any other comma in a number is a :class:`ConfigError` showing both readings."""
+    if not re.search(r"[0-9],[0-9]", text):
+        return text
+    m = _LEADING.match(text)
+    if m is None or "," not in m["num"] or re.search(r"[0-9],[0-9]", m["rest"]):
+        raise ConfigError(f"{field}: cannot read {text.strip()!r}: a comma inside a number; write it without "
+                          "commas, with a point as the decimal separator")
+    num, rest = m["num"], m["rest"]
+    plain = num.replace(",", "")
+    if _GROUPED.match(num):
+        warnings.warn(f"{field}: {text.strip()!r} read as {m['sign'].strip()}{plain}{rest} (the commas taken as "
+                      "thousands separators)", InputWarning, stacklevel=3)
+        return m["sign"] + plain + rest
+    head, _, tail = num.partition(",")
+    decimal = f"{head}.{tail}" if "," not in tail and "." not in tail else None
+    shown = f"{m['sign'].strip()}{{}}{rest}"
+    if decimal is None:
+        raise ConfigError(f"{field}: cannot read {text.strip()!r}: a comma inside a number (neither a decimal "
+                          f"comma nor thousands grouped by threes); write e.g. {shown.format(plain)!r}")
+    if re.fullmatch(r"[0-9]{1,3}(?:,[0-9]{3})", num.split(".")[0]) and "." not in num:
+        raise ConfigError(f"{field}: {text.strip()!r} is ambiguous: write {shown.format(decimal)} (decimal comma) or "
+                          f"{shown.format(plain)} (thousands); the decimal separator is a point")
+    raise ConfigError(f"{field}: {text.strip()!r}: write {shown.format(decimal)} (the decimal separator is a point; "
+                      f"read with the comma as thousands separator it would be {shown.format(plain)})")
+
+
+def read_number(text, field: str, allowed: str = "a finite number") -> float:
+    """A bare number written as text (an environment variable, an option) read strictly: the comma rule of
+    the module docstring, NaN and infinity refused; a one-line :class:`ConfigError` naming ``field`` and
+    what is ``allowed`` otherwise."""
+    if isinstance(text, bool):
+        raise ConfigError(f"{field}: expected {allowed}, got a boolean")
+    if isinstance(text, (int, float)):
+        x = float(text)
+    else:
+        s = _without_grouping(str(text), field).strip()
+        try:
+            x = float(s.replace("_", "#"))      # no digit separators other than the grouping commas
+        except ValueError:
+            raise ConfigError(f"{field}: cannot read {str(text)!r} as a number; expected {allowed}") from None
+    if not math.isfinite(x):
+        raise ConfigError(f"{field}: must be {allowed}, got {str(text)!r}")
+    return x
 
 
 def finite_positive(value, name: str, allowed: str) -> float:

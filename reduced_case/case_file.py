@@ -41,9 +41,10 @@ _memo: dict[str, TwinLayerCase] = {}
 
 
 def cache_dir(path=None) -> Path:
-    p = Path(path or os.environ.get("MARINE_GEARBOX_CACHE") or Path.home() / ".cache" / "marine-gearbox")
-    p.mkdir(parents=True, exist_ok=True)
-    return p
+    """``path``, else ``$MARINE_GEARBOX_CACHE``, else ~/.cache/marine-gearbox (created; a file there is a
+    one-line error naming the variable)."""
+    from .environment import cache_path
+    return cache_path(path)
 
 
 def shells_key(mesh: FEMesh, layout: Layout, cutoff_Hz: float, level1_factor: float, material=fe.STEEL) -> str:

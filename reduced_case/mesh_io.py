@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from gearbox_base.atomic import atomic_output
+from gearbox_base.files import existing_file
 from gearbox_base.units import ConfigError
 
 from . import fe
@@ -246,8 +247,7 @@ def check_stl(path) -> "trimesh.Trimesh":
     import trimesh
 
     path = Path(path)
-    if not path.exists():
-        raise ConfigError(f"stl: file {str(path)!r} does not exist")
+    existing_file(path, "stl", "an STL file")
     try:
         tm = trimesh.load_mesh(path, force="mesh", process=True)
     except Exception as e:

@@ -26,8 +26,23 @@ def _threads(threads: int = typer.Option(1, "--threads", envvar="GEARBOX_THREADS
     if threads < 1:
         fail(f"--threads: must be >= 1, got {threads}")
     print_warnings()
+    check_environment()
     import scipy.linalg  # noqa: F401  (threadpoolctl limits loaded libraries only: scipy's LAPACK must be loaded now)
     threadpool_limits(threads)
+
+
+def check_environment() -> None:
+    """Every environment variable a command may read, checked before it starts (one line naming the variable)."""
+    from gearbox_base.progress import interval_s
+    from gearbox_base.units import ConfigError
+    from reduced_case.environment import check_environment as reduction_environment
+    from .budget import available_bytes
+    try:
+        interval_s()
+        available_bytes()
+        reduction_environment()
+    except ConfigError as e:
+        fail(str(e).splitlines()[0])
 
 
 CONFIG = typer.Argument(None, help="gearbox TOML (default: the paper's gearbox, embedded)", show_default=False)

@@ -20,6 +20,7 @@ import shutil
 from pathlib import Path
 
 from ..model.kinematics import compound_kinematics
+from gearbox_base.env import env_number
 from gearbox_base.units import ConfigError
 
 BASE_B = 350e6
@@ -31,12 +32,9 @@ DISK_PER_SAMPLE_B = 8 * (3 * 10 + 16 + 2)     # 10 bearings, 16 meshes
 
 
 def available_bytes() -> float:
-    env = os.environ.get("GEARBOX_MEMORY_LIMIT_GB")
-    if env:
-        try:
-            return float(env) * 1e9
-        except ValueError:
-            raise ConfigError(f"GEARBOX_MEMORY_LIMIT_GB: {env!r} is not a number of GB") from None
+    limit = env_number("GEARBOX_MEMORY_LIMIT_GB", None, 0.0, None, lo_open=True, unit="GB")
+    if limit is not None:
+        return limit * 1e9
     try:
         with open("/proc/meminfo") as f:
             for line in f:

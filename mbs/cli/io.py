@@ -62,7 +62,8 @@ def _first_line(e: BaseException) -> str:
 def _os_message(e: OSError) -> str:
     where = f" {e.filename!r}" if e.filename else ""
     if e.errno == errno.ENOSPC:
-        return f"no space left on the device of{where}; free some space or give --out elsewhere"
+        return (f"no space left on the device of{where}" if where else "no space left on the device of --out") + \
+            "; free some space or give --out elsewhere"
     if isinstance(e, FileNotFoundError):
         return f"file not found:{where}"
     if isinstance(e, PermissionError):
@@ -102,8 +103,23 @@ def guard():
 
 def _nearest_existing(p: Path) -> Path:
     while not p.exists() and p != p.parent:
+        _no_broken_link(p)
         p = p.parent
     return p
+
+
+def _no_broken_link(p: Path, option: str = "--out") -> None:
+    """A one-line error if ``p`` is a symlink that leads nowhere (dangling, or a loop)."""
+    if not os.path.lexists(p) or p.exists():
+        return
+    try:
+        os.stat(p)
+    except OSError as e:
+        if e.errno == errno.ELOOP:
+            raise ConfigError(f"{option}: {str(p)!r} is a symlink loop; give a directory") from None
+        if p.is_symlink():
+            raise ConfigError(f"{option}: {str(p)!r} is a symlink to {os.readlink(p)!r}, which does not exist; give "
+                              "a directory (or create the target)") from None
 
 
 def _writable(d: Path) -> str | None:
@@ -129,6 +145,9 @@ def check_out(out, store: bool = False, marker: str | None = None) -> Path:
     ``store``: the folder is a store that a run fills (a sweep): an existing non-empty folder must
     hold ``marker`` (it is then resumed), anything else is refused."""
     out = Path(out)
+    if not str(out).strip():
+        raise ConfigError("--out: empty; give a directory")
+    _no_broken_link(out)
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out: {str(out)!r} is a file, not a directory; give a directory (or remove the file)")
     if out.is_dir():
@@ -175,19 +194,19 @@ _SHOWN: set = set()
 
 
 def print_warnings() -> None:
-    """Show :class:`~gearbox_base.units.PlausibilityWarning` as one ``warning:`` line on stderr, each message once
-    per command."""
+    """Show every :class:`~gearbox_base.units.InputWarning` (an implausible value, a number read with grouping
+    commas) as one ``warning:`` line on stderr, each message once per command."""
     import warnings
 
-    from gearbox_base.units import PlausibilityWarning
+    from gearbox_base.units import InputWarning
     _SHOWN.clear()
-    warnings.simplefilter("always", PlausibilityWarning)
+    warnings.simplefilter("always", InputWarning)
     if getattr(warnings.showwarning, "gearbox", False):
         return
     previous = warnings.showwarning
 
     def show(message, category, filename, lineno, file=None, line=None):
-        if not issubclass(category, PlausibilityWarning):
+        if not issubclass(category, InputWarning):
             return previous(message, category, filename, lineno, file, line)
         if str(message) not in _SHOWN:
             _SHOWN.add(str(message))
@@ -195,6 +214,16 @@ def print_warnings() -> None:
 
     show.gearbox = True
     warnings.showwarning = show
+
+
+def _empty_out(args: list) -> str | None:
+    """``--out`` (or ``-o``) if it is given an empty value: typer reads ``""`` as the current directory."""
+    for a, b in zip(args, args[1:] + [None]):
+        if a in ("--out", "-o") and b is not None and not b.strip():
+            return a
+        if a.startswith("--out=") and not a[6:].strip():
+            return "--out"
+    return None
 
 
 def one_line_usage_errors(group_cls):
@@ -206,6 +235,10 @@ def one_line_usage_errors(group_cls):
         def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
             if not standalone_mode:
                 return super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+            empty = _empty_out(sys.argv[1:] if args is None else list(args))
+            if empty:
+                typer.echo(f"error: {empty}: empty; give a directory", err=True)
+                sys.exit(2)
             try:
                 rv = super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
             except click.exceptions.NoArgsIsHelpError as e:

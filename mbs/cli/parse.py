@@ -14,13 +14,16 @@ come back in SI, ascending.
 from __future__ import annotations
 
 import math
+import re
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
-from gearbox_base.units import ConfigError, to_si
+from gearbox_base.units import ConfigError, PlausibilityWarning, read_number, to_si
 
 MAX_VALUES = 1000
+_BARE = re.compile(r"^[+-]?(?:[0-9][0-9,_]*\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?$|^[+-]?(?:nan|inf|infinity)$", re.I)
 FORM = ", as start:stop:count or a comma list"
 
 
@@ -36,6 +39,7 @@ class Spec:
     lo_open: bool = False
     integer: bool = False
     scale: str = "linear"          # spacing of start:stop:count: linear or log
+    plausible: tuple | None = None  # (lo, hi, why) in display units: outside, accepted with a warning line
 
     def range_text(self) -> str:
         lo = "-inf" if self.lo is None else f"{self.lo:g}"
@@ -43,18 +47,24 @@ class Spec:
         return f"{'(' if self.lo_open else '['}{lo}, {hi}]" + (f" {self.unit}" if self.unit else "")
 
 
+def _plausible(x: float, spec: Spec) -> None:
+    if spec.plausible and not spec.plausible[0] <= x <= spec.plausible[1]:
+        lo, hi, why = spec.plausible
+        warnings.warn(f"{spec.option} = {x:g} {spec.unit} is outside the plausible range [{lo:g}, {hi:g}] {spec.unit} "
+                      f"({why}); accepted", PlausibilityWarning, stacklevel=3)
+
+
 SPEEDS = Spec("--speeds", "angular_velocity", "r/min", 2 * math.pi / 60, 0.0, 1e5 * 60 / (2 * math.pi), lo_open=True)
-ISOLATOR_STIFFNESS = Spec("--stiffness", "stiffness", "N/µm", 1e6, 0.0, 1e6, lo_open=True, scale="log")
+ISOLATOR_STIFFNESS = Spec("--stiffness", "stiffness", "N/µm", 1e6, 0.0, 1e6, lo_open=True, scale="log",
+                          plausible=(0.1, 1e4, "rubber and wire-rope isolators, as [case] isolator_stiffness"))
 ISOLATOR_COUNTS = Spec("--counts", None, "", 1.0, 3, 18, integer=True)
 
 
 def _number(item: str, spec: Spec, form: str = "") -> float:
     """One value in display units (a bare number) or converted from its unit string."""
     item = item.strip()
-    try:
-        return float(item)
-    except ValueError:
-        pass
+    if _BARE.match(item):          # the one strict reader of numbers: comma rule, no NaN or infinity
+        return read_number(item, spec.option, f"a finite number{' in ' + spec.unit if spec.unit else ''}")
     if spec.kind is None or not any(ch.isdigit() for ch in item):     # 'a' would be read as a year
         what = "integers" if spec.integer else f"numbers in {spec.unit} or quantities with a unit" if spec.kind else "numbers"
         raise ConfigError(f"{spec.option}: cannot read {item!r}; give {what}{form}")
@@ -77,6 +87,7 @@ def _check(x: float, spec: Spec, shown: str) -> float:
     if below or (spec.hi is not None and x > spec.hi):
         raise ConfigError(f"{spec.option}: {x:g}{' ' + spec.unit if spec.unit else ''} is out of range, "
                           f"allowed {spec.range_text()}")
+    _plausible(x, spec)
     return x
 
 

@@ -5,6 +5,7 @@ before meshing starts, and forwarded.
 """
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Optional
 
@@ -15,14 +16,16 @@ from reduced_case.seats import DEFAULT_C_RADIAL_NS_M, DEFAULT_K_RADIAL_N_M, DEFA
 from .budget import check_reduction_memory
 from .app import OUT, app
 from .io import check_out, guard
-from .parse import Spec, parse_count, parse_quantity, parse_values
+from .parse import ISOLATOR_STIFFNESS, Spec, parse_count, parse_quantity, parse_values
+from gearbox_base.files import existing_file
 from gearbox_base.units import ConfigError
 
 MESH_SIZE = Spec("--mesh-size", "length", "m", 1.0, 0.0, None, lo_open=True)
 CUTOFF = Spec("--cutoff", "frequency", "Hz", 1.0, 0.0, 1e5, lo_open=True)
 COUNTS = Spec("--isolator-counts", None, "", 1.0, N_MIN, N_MAX, integer=True)
 N_ISOLATORS = Spec("--n-isolators", None, "", 1.0, N_MIN, N_MAX, integer=True)
-K_RADIAL = Spec("--k-radial", "stiffness", "N/m", 1.0, 0.0, 1e12, lo_open=True)
+# a bare isolator stiffness is N/µm in every option (as isolator-map --stiffness), not N/m
+K_RADIAL = Spec("--k-radial", "stiffness", "N/µm", 1e6, 0.0, 1e6, lo_open=True, plausible=ISOLATOR_STIFFNESS.plausible)
 C_RADIAL = Spec("--c-radial", "damping", "N*s/m", 1.0, 0.0, 1e10)
 SOURCES = (".toml", ".msh", ".inp", ".npz")
 
@@ -30,10 +33,7 @@ SOURCES = (".toml", ".msh", ".inp", ".npz")
 def _check_source(source: Optional[Path]) -> None:
     if source is None:
         return
-    if source.is_dir():
-        raise ConfigError(f"source: {str(source)!r} is a directory; give a geometry TOML or a mesh file ({', '.join(SOURCES)})")
-    if not source.exists():
-        raise ConfigError(f"source: file {str(source)!r} does not exist")
+    existing_file(source, "source", f"a geometry TOML or a mesh file ({', '.join(SOURCES)})", empty_ok=True)
     if source.suffix.lower() not in SOURCES:
         raise ConfigError(f"source: {source.name} has the unknown type {source.suffix!r}; allowed {', '.join(SOURCES)}")
 
@@ -48,8 +48,9 @@ def reduce(source: Optional[Path] = typer.Argument(None, help="geometry TOML (or
                                                          "for, e.g. '3,6,9,12,15,18' (default 3..18)"),
            n_isolators: int = typer.Option(DEFAULT_N_ISOLATORS, help="isolators in the written superelement, one of "
                                            "the isolator counts"),
-           k_radial: str = typer.Option(f"{DEFAULT_K_RADIAL_N_M:g} N/m", help="radial isolator stiffness of the written "
-                                        "superelement, e.g. '350 N/um' (a bare number is N/m)"),
+           k_radial: str = typer.Option(f"{DEFAULT_K_RADIAL_N_M / 1e6:g} N/um", help="radial isolator stiffness of the "
+                                        "written superelement, e.g. '350 N/um' (a bare number is N/µm, as in "
+                                        "isolator-map --stiffness)"),
            c_radial: str = typer.Option(f"{DEFAULT_C_RADIAL_NS_M:g} N*s/m", help="radial isolator damping of the written "
                                         "superelement (a bare number is N*s/m)")):
     """Mesh → FE matrices → Craig-Bampton reduced case file (reduced_case/)."""
@@ -96,7 +97,7 @@ def cache_clear(older_than_days: Optional[float] = typer.Option(None, "--older-t
     """Remove cached shells (the ones installed with the package stay)."""
     from .cache import clear
     with guard():
-        if older_than_days is not None and not older_than_days >= 0:
+        if older_than_days is not None and not (math.isfinite(older_than_days) and older_than_days >= 0):
             raise ConfigError(f"--older-than: must be >= 0 days, got {older_than_days:g}")
         removed = clear(older_than_days, dry_run=dry_run)
     mb = sum(r["size_MB"] for r in removed)

@@ -2,7 +2,6 @@
 (:func:`lowest_modes`) on a growing M-orthonormal basis kept in chunks (:class:`_Basis`)."""
 from __future__ import annotations
 
-import os
 
 import numpy as np
 import scipy.sparse as sp
@@ -165,7 +164,8 @@ def lowest_modes(K: sp.spmatrix, M: sp.spmatrix, solver: SPDSolver, f_max: float
     lam_conv = lam_max if f_converge is None else (2 * np.pi * min(f_converge, f_max)) ** 2
     if not solver.exact:
         tol = max(tol, INEXACT_TOL)
-    if os.environ.get("REDUCED_CASE_EIGEN") == "arpack":
+    from .environment import choice
+    if choice("REDUCED_CASE_EIGEN") == "arpack":
         return _arpack_modes(K, M, solver, f_max)
     p = min(block or EIGEN_BLOCK, n // 4 + 1)
     K, M = parallel(K), parallel(M)

@@ -63,16 +63,9 @@ def factor_memory_budget_bytes() -> int:
     physical memory (9.6 GB on a 24 GiB machine).  Rule: the factor is the largest array of a
     reduction, the eigen basis, the stiffness and mass and the attachment blocks need about as much
     again at paper scale."""
-    v = os.environ.get("REDUCED_CASE_FACTOR_MEMORY_GB")
-    if v:
-        try:
-            gb = float(v)
-        except ValueError:
-            raise ConfigError(f"REDUCED_CASE_FACTOR_MEMORY_GB: a number of GB expected, got {v!r}") from None
-        if not gb > 0:
-            raise ConfigError(f"REDUCED_CASE_FACTOR_MEMORY_GB: must be > 0, got {v!r}")
-        return int(gb * 1024 ** 3)
-    return int(0.4 * _physical_memory_bytes())
+    from .environment import factor_memory_gb
+    gb = factor_memory_gb()
+    return int(gb * 1024 ** 3) if gb is not None else int(0.4 * _physical_memory_bytes())
 
 
 
@@ -113,12 +106,13 @@ class SPDSolver:
         A = sp.csr_matrix(A)
         self.n = A.shape[0]
         self.name = name
+        from .environment import choice
         if precision is None:
-            precision = os.environ.get("REDUCED_CASE_FACTOR_PRECISION", "auto")
+            precision = choice("REDUCED_CASE_FACTOR_PRECISION")
         if precision not in ("auto", "single", "double"):
             raise ConfigError(f"precision: {precision!r}; choose auto, single or double")
         if out_of_core is None:
-            out_of_core = os.environ.get("REDUCED_CASE_OUT_OF_CORE", "auto")
+            out_of_core = choice("REDUCED_CASE_OUT_OF_CORE")
         out_of_core = {True: "always", False: "never"}.get(out_of_core, out_of_core)
         if out_of_core not in ("auto", "always", "never"):
             raise ConfigError(f"out_of_core: {out_of_core!r}; choose auto, always or never")
@@ -126,7 +120,7 @@ class SPDSolver:
         self.out_of_core = False
         self._ooc_dir = None
         self.factor_memory_estimate = None
-        backend = backend or os.environ.get("REDUCED_CASE_SOLVER") or ("pardiso" if self.n > 3000 else "splu")
+        backend = backend or choice("REDUCED_CASE_SOLVER") or ("pardiso" if self.n > 3000 else "splu")
         self._w = None
         if backend == "pardiso":
             self._w = pardiso_library()

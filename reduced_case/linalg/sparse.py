@@ -114,5 +114,6 @@ def parallel(A) -> "MKLSparse | ParallelSparse":
     present, row blocks in threads otherwise (``REDUCED_CASE_SPMM=threads`` forces the latter)."""
     if isinstance(A, (MKLSparse, ParallelSparse)):
         return A
-    lib = _mkl_sparse_lib() if os.environ.get("REDUCED_CASE_SPMM", "mkl") == "mkl" else None
+    from .environment import choice
+    lib = _mkl_sparse_lib() if choice("REDUCED_CASE_SPMM") == "mkl" else None
     return MKLSparse(A, lib) if lib is not None else ParallelSparse(A)

@@ -54,7 +54,7 @@ import fnmatch
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from gearbox_base.files import parse_toml, read_text_file
+from gearbox_base.files import existing_file, parse_toml, read_text_file
 
 from ...model.options import integer_at_least, known_tables, settings_table
 from gearbox_base.units import ConfigError, to_si
@@ -250,8 +250,7 @@ def _references(refs, base_dir: Path) -> tuple:
     out = []
     for r in refs:
         p = Path(r) if Path(r).is_absolute() else base_dir / r
-        if not p.is_file():
-            raise ConfigError(f"optimize.reference: file {str(p)!r} does not exist")
+        existing_file(p, "optimize.reference", "a sweep TOML")
         out.append(str(p))
     return tuple(out)
 
