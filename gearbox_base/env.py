@@ -13,7 +13,7 @@ from pathlib import Path
 
 from .units import ConfigError, read_number
 
-__all__ = ["env_number", "env_choice", "env_directory"]
+__all__ = ["env_number", "env_choice", "env_directory", "memory_limit_bytes", "size_text"]
 
 
 def _raw(name: str) -> str | None:
@@ -74,3 +74,33 @@ def env_directory(name: str, default: Path, create: bool = True) -> Path:
         except OSError as e:
             raise ConfigError(f"{name}: cannot create the folder {who}: {e.strerror}") from None
     return p
+
+
+def memory_limit_bytes() -> float:
+    """The memory a run may take [B]: ``GEARBOX_MEMORY_LIMIT_GB`` (> 0) if set, else the memory available now
+    (``MemAvailable``)."""
+    limit = env_number("GEARBOX_MEMORY_LIMIT_GB", None, 0.0, None, lo_open=True, unit="GB")
+    if limit is not None:
+        return limit * 1e9
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024
+    except OSError:
+        pass
+    try:
+        return float(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return float("inf")
+
+
+def size_text(b: float) -> str:
+    """A size in GB, or in MB where GB would read 0.0, or in kB below 0.1 MB ("0.0 GB" tells nothing)."""
+    if b >= 1e13:
+        return f"{b / 1e9:.3g} GB"
+    if b >= 0.1e9:
+        return f"{b / 1e9:.1f} GB"
+    if b >= 0.1e6:
+        return f"{b / 1e6:.1f} MB"
+    return f"{b / 1e3:.0f} kB"

@@ -145,9 +145,23 @@ def _classify_surfaces(g: CaseGeometry, inner_vol: int, outer_vol: int) -> dict[
     return groups
 
 
+# Tet10 nodes per m³ of solid: n ≈ NODES_PER_VOLUME · V / (h² · min(h, wall)) -- elements of size h, but no
+# thicker than a wall.  9.5 is the value at h = 15 mm (853k nodes, V = 0.302 m³, walls 30 mm) and below the 21
+# of the coarse 80 mm mesh, so the estimate is a lower bound: a refusal by it is never a mesh that would fit.
+NODES_PER_VOLUME = 9.5
+
+
+def estimate_nodes(g: CaseGeometry, mesh_size: float, volume_m3: float) -> float:
+    """Tet10 nodes of ``g`` meshed at ``mesh_size`` [m] (solid volume ``volume_m3``), a lower bound."""
+    return NODES_PER_VOLUME * volume_m3 / (mesh_size ** 2 * min(mesh_size, g.wall))
+
+
 def build_mesh(g: CaseGeometry, mesh_size: float, path: str | Path, order: int = 2,
-               threads: int = 1, progress=None) -> Path:
+               threads: int = 1, progress=None, before_meshing=None) -> Path:
     """Build the OCC model, mesh it (Tet10 if ``order == 2``) and write a gmsh ``.msh``.
+
+    ``before_meshing(volume_m3)``: called with the solid volume of both shells once the CAD model is built,
+    before any meshing; it may raise to refuse a mesh that would not fit (:func:`estimate_nodes`).
 
     ``threads``: gmsh's threads.  One (default) makes the mesh reproducible -- the same geometry
     and size give the same nodes and elements, so the same content hash and cache key (HXT with
@@ -174,6 +188,8 @@ def build_mesh(g: CaseGeometry, mesh_size: float, path: str | Path, order: int =
         if len(inner) != 1 or len(outer) != 1:
             raise RuntimeError(f"geometry: boolean operations gave {len(inner)} inner and {len(outer)} outer volumes")
         iv, ov = inner[0][1], outer[0][1]
+        if before_meshing is not None:
+            before_meshing(occ.getMass(3, iv) + occ.getMass(3, ov))
         groups = _classify_surfaces(g, iv, ov)
         gmsh.model.addPhysicalGroup(3, [iv], name="inner")
         gmsh.model.addPhysicalGroup(3, [ov], name="outer")

@@ -81,10 +81,10 @@ def check_arrays(nodes: np.ndarray, volumes: dict, source: str) -> None:
 class InvertedElements(ConfigError):
     """Elements whose Jacobian stays non-positive after their mid-edge nodes are straightened."""
 
-    def __init__(self, source: str, count: int, total: int):
+    def __init__(self, source: str, count: int, total: int, why: str = "non-positive Jacobian, also with straight edges"):
         self.source, self.count, self.total = source, count, total
-        super().__init__(f"mesh: {source} has {count} inverted or degenerate elements of {total} (non-positive "
-                         "Jacobian, also with straight edges); remesh it finer or with another size")
+        super().__init__(f"mesh: {source} has {count} inverted or degenerate elements of {total} ({why}); remesh it "
+                         "finer or with another size")
 
 
 def count_inverted(nodes: np.ndarray, elems: np.ndarray) -> int:

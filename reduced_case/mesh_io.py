@@ -130,6 +130,11 @@ def load_npz(path) -> FEMesh:
     except (TypeError, ValueError) as e:
         raise ConfigError(f"mesh: {name}: an array is not numeric ({e})") from None
     check_arrays(nodes, vols, name)
+    for k, el in vols.items():      # a degenerate element (two corners at one place) must not reach the assembly
+        n_bad = count_inverted(nodes, el)
+        if n_bad:
+            raise InvertedElements(f"{name} volume {k!r}", n_bad, len(el), "zero or negative volume: non-positive "
+                                   "Jacobian at a quadrature point")
     return FEMesh(nodes, vols, surfs, nsets)
 
 
@@ -190,7 +195,8 @@ def _from_meshio(m, source: str) -> FEMesh:
     for k in volumes:
         volumes[k] = fe.check_orientation(nodes, volumes[k])
         nodes, n_straightened = fe.straighten_invalid(nodes, volumes[k])
-        if n_straightened:          # straight edges usually mend a coarse curved mesh; say so when they do not
+        if n_straightened or volumes[k].shape[1] == 4:   # straight edges usually mend a coarse curved mesh (and a
+            # flat Tet4 is not flipped by the orientation check): say so when they do not
             n_bad = count_inverted(nodes, volumes[k])
             if n_bad:
                 raise InvertedElements(source, n_bad, len(volumes[k]))

@@ -19,7 +19,7 @@ from gearbox_base.units import ConfigError, to_si
 
 from .case_file import DEFAULT_MESH, DEFAULT_MESH_SIZE, default_geometry, shells_for_mesh
 from .geometry import CaseGeometry
-from .gmsh_case import build_mesh
+from .gmsh_case import build_mesh, estimate_nodes
 from .mesh_check import InvertedElements
 from .mesh_io import import_stl, load_npz, read_mesh
 from .reduction import expand
@@ -151,10 +151,16 @@ def _options(source, out: Path, mesh_size_m, cutoff_Hz, isolator_counts, n_isola
     return d, mesh_size_m, cutoff_Hz, counts
 
 
-def _mesh_geometry(geometry: CaseGeometry, h: float, ui, task):
-    """Tet10 mesh of ``geometry`` at size ``h`` [m]; inverted elements are refused naming sizes to try."""
+def _mesh_geometry(geometry: CaseGeometry, h: float, ui, task, check_memory=None):
+    """Tet10 mesh of ``geometry`` at size ``h`` [m]; inverted elements are refused naming sizes to try, and a
+    mesh whose estimated nodes (:func:`~.gmsh_case.estimate_nodes`) ``check_memory`` refuses before meshing."""
+    def before(volume):
+        if check_memory is not None:
+            check_memory(int(estimate_nodes(geometry, h, volume)), mesh_size=h)
+
     with tempfile.TemporaryDirectory() as td:
-        msh = build_mesh(geometry, h, Path(td) / "case.msh", progress=lambda s: ui.update(task, info=s))
+        msh = build_mesh(geometry, h, Path(td) / "case.msh", progress=lambda s: ui.update(task, info=s),
+                         before_meshing=before)
         try:
             return read_mesh(msh)
         except InvertedElements as e:
@@ -163,7 +169,7 @@ def _mesh_geometry(geometry: CaseGeometry, h: float, ui, task):
                               f"cent away, e.g. {0.95 * h:.3g} or {1.05 * h:.3g} m") from None
 
 
-def _geometry_source(source, d: dict, mesh_size_m, ui, task):
+def _geometry_source(source, d: dict, mesh_size_m, ui, task, check_memory=None):
     """Mesh, layout and provenance of a geometry TOML or (``source`` None) the default case."""
     if source is None:
         geometry = default_geometry()
@@ -175,12 +181,12 @@ def _geometry_source(source, d: dict, mesh_size_m, ui, task):
         ui.update(task, completed=1, info=f"committed {DEFAULT_MESH.name}: {mesh.n_nodes} nodes")
     else:
         h = mesh_size_m or DEFAULT_MESH_SIZE
-        mesh = _mesh_geometry(geometry, h, ui, task)
+        mesh = _mesh_geometry(geometry, h, ui, task, check_memory)
         ui.update(task, completed=1, info=f"h = {h * 1000:.0f} mm: {mesh.n_nodes} nodes")
     return mesh, Layout.from_geometry(geometry), dict(geometry=geometry.to_dict())
 
 
-def _mesh_and_layout(source, d: dict, mesh_size_m, ui):
+def _mesh_and_layout(source, d: dict, mesh_size_m, ui, check_memory=None):
     """The mesh of the source, its layout (masters, seat rows) and provenance, on a 'meshing' bar."""
     task = ui.add_task("meshing", total=1, info="")
     if "stl" in d:
@@ -189,7 +195,7 @@ def _mesh_and_layout(source, d: dict, mesh_size_m, ui):
         ui.update(task, completed=1, info=f"{Path(source).name} (STL): h = {h * 1000:.0f} mm, {mesh.n_nodes} nodes")
         return mesh, Layout.infer(mesh), dict(source=Path(source).name)
     if source is None or Path(source).suffix.lower() == ".toml":
-        return _geometry_source(source, d, mesh_size_m, ui, task)
+        return _geometry_source(source, d, mesh_size_m, ui, task, check_memory)
     src = Path(source)
     mesh = read_mesh(src)
     ui.update(task, completed=1, info=f"{src.name}: {mesh.n_nodes} nodes")
@@ -257,8 +263,9 @@ def reduce_case(source: Path | None, out: Path, vtk: bool = False, mesh_size_m: 
     isolator_counts : sequence of int or str, optional
         The isolator counts the shells get candidate seats for (or ``isolator_counts`` in the TOML;
         default all of 3..18: 102 seats per row; e.g. [3, 6, 9, 12, 15, 18]: 36).
-    check_memory : callable(n_nodes), optional
-        Called with the mesh's node count before the reduction; raises to refuse it.
+    check_memory : callable(n_nodes, mesh_size=None), optional
+        Called with the estimated node count of a geometry before it is meshed (with its ``mesh_size``) and
+        with the mesh's node count before the reduction; raises to refuse either.
 
     Returns
     -------
@@ -270,7 +277,7 @@ def reduce_case(source: Path | None, out: Path, vtk: bool = False, mesh_size_m: 
     d, mesh_size_m, cutoff_Hz, counts = _options(source, out, mesh_size_m, cutoff_Hz, isolator_counts, n_isolators,
                                                  k_radial, c_radial)
     with progress_ui() as ui:
-        mesh, layout, prov = _mesh_and_layout(source, d, mesh_size_m, ui)
+        mesh, layout, prov = _mesh_and_layout(source, d, mesh_size_m, ui, check_memory)
         layout = layout.with_counts(counts)
         if check_memory is not None:
             check_memory(mesh.n_nodes)

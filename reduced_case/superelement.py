@@ -37,7 +37,7 @@ import numpy as np
 from gearbox_base.atomic import atomic_output
 from gearbox_base.units import ConfigError
 
-from .npz import check_matrix, read_npz
+from .npz import check_definite, check_matrix, read_npz
 
 
 class _LazyFrequencies:
@@ -136,11 +136,14 @@ class CaseSuperelement:
         """Read a file written by :meth:`save`; any defect is a one-line ConfigError naming ``field``."""
         what = "a reduced-case file written by gearbox reduce"
         name = Path(path).name
-        d = read_npz(path, field, ("dof_names", "M", "K", "C"), what)
+        d = read_npz(path, field, ("dof_names", "M", "K", "C"), what,
+                     check_headers=lambda h: _check_headers(h, field, name, what))
         if d["dof_names"].ndim != 1 or d["dof_names"].dtype.kind != "U" or not len(d["dof_names"]):
             raise ConfigError(f"{field}: {name} array 'dof_names' is not a list of DOF names; give {what}")
         n = len(d["dof_names"])
         mats = {k: check_matrix(d[k], k, (n, n), field, name) for k in ("M", "K", "C")}
+        for k in ("M", "K", "C"):      # the stiffness of a free case has rigid-body zeros; its mass has none
+            check_definite(mats[k], k, field, name, strict=k == "M")
         masters = tuple(str(s) for s in d.get("master_names", np.array([], str)))
         xyz = d.get("master_xyz", np.zeros((len(masters), 3)))
         if len(masters):
@@ -155,3 +158,29 @@ class CaseSuperelement:
                        content_hash=str(d.get("content_hash", "")), provenance=prov, **found)
         except (ValueError, TypeError) as e:     # json, unequal DOF names, incomplete foundation rows
             raise ConfigError(f"{field}: {name}: {str(e).splitlines()[0]}") from None
+
+
+#: arrays of a case file besides the matrices, and their shapes for n DOFs and m masters
+_SHAPES = {"dof_names": lambda n, m: (n,), "M": lambda n, m: (n, n), "K": lambda n, m: (n, n), "C": lambda n, m: (n, n),
+           "master_names": lambda n, m: (m,), "master_xyz": lambda n, m: (m, 3),
+           "foundation_K": lambda n, m: (3, n), "foundation_C": lambda n, m: (3, n), "foundation_M": lambda n, m: (3, n)}
+
+
+def _check_headers(heads: dict, field: str, name: str, what: str) -> None:
+    """The shapes of a case file's arrays, from their headers, before any is loaded: each as its DOF names
+    say, and all of them within the memory a run may take."""
+    from gearbox_base.env import memory_limit_bytes, size_text
+    shape = heads["dof_names"][0]
+    if len(shape) != 1:
+        raise ConfigError(f"{field}: {name} array 'dof_names' has shape {shape}, not a list of DOF names; give {what}")
+    n = shape[0]
+    m = heads["master_names"][0][0] if len(heads.get("master_names", ((0,),))[0]) == 1 else -1
+    for k, rule in _SHAPES.items():
+        if k in heads and heads[k][0] != rule(n, m):
+            raise ConfigError(f"{field}: {name} array {k!r} has shape {heads[k][0]} (read from its header), expected "
+                              f"{rule(n, m)} for {n} DOF names; give {what}")
+    need = sum(int(np.prod(s, dtype=np.float64)) * dt.itemsize for s, dt in heads.values())
+    limit = memory_limit_bytes()
+    if need > 0.5 * limit:
+        raise ConfigError(f"{field}: {name} holds {n} DOFs whose arrays take {size_text(need)} once loaded; the limit "
+                          f"is half the memory a run may take, {size_text(0.5 * limit)}; give {what}")

@@ -15,12 +15,11 @@ The limit is the memory available now (``MemAvailable``), or ``GEARBOX_MEMORY_LI
 """
 from __future__ import annotations
 
-import os
 import shutil
 from pathlib import Path
 
 from ..model.kinematics import compound_kinematics
-from gearbox_base.env import env_number
+from gearbox_base.env import memory_limit_bytes, size_text
 from gearbox_base.units import ConfigError
 
 BASE_B = 350e6
@@ -32,20 +31,7 @@ DISK_PER_SAMPLE_B = 8 * (3 * 10 + 16 + 2)     # 10 bearings, 16 meshes
 
 
 def available_bytes() -> float:
-    limit = env_number("GEARBOX_MEMORY_LIMIT_GB", None, 0.0, None, lo_open=True, unit="GB")
-    if limit is not None:
-        return limit * 1e9
-    try:
-        with open("/proc/meminfo") as f:
-            for line in f:
-                if line.startswith("MemAvailable:"):
-                    return float(line.split()[1]) * 1024
-    except OSError:
-        pass
-    try:
-        return float(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
-    except (ValueError, OSError, AttributeError):
-        return float("inf")
+    return memory_limit_bytes()
 
 
 def samples(cfg, n_periods: int | None = None) -> int:
@@ -61,7 +47,7 @@ def estimate_bytes(solver: str, n_samples: int, n_dof: int, settle_samples: int 
 
 
 def _gb(b: float) -> str:
-    return f"{b / 1e9:.1f} GB"
+    return size_text(b)
 
 
 def check_memory(cfg, solver: str, n_dof: int, n_periods: int | None = None, window_field: str | None = None,
@@ -114,15 +100,19 @@ def check_disk(out, cfg, n_periods: int | None = None, files: int = 1) -> None:
 REDUCE_PER_NODE_B = 15e3    # gearbox reduce, peak: 12.1 GB measured at 853k nodes (Tet10, 2 shells)
 
 
-def check_reduction_memory(n_nodes: int) -> float:
+def check_reduction_memory(n_nodes: int, mesh_size: float | None = None) -> float:
     """Refuse a reduction whose peak (measured rate per node) cannot fit, even with the factor out of core
-    (which ``REDUCED_CASE_OUT_OF_CORE=auto`` does by itself, roughly halving the peak)."""
+    (which ``REDUCED_CASE_OUT_OF_CORE=auto`` does by itself, roughly halving the peak).  ``mesh_size`` [m]: the
+    nodes are estimated before meshing at that size (a lower bound), and the message says so."""
     need = BASE_B + REDUCE_PER_NODE_B * n_nodes
     limit = available_bytes()
-    ooc = os.environ.get("REDUCED_CASE_OUT_OF_CORE", "auto") != "never"
+    from reduced_case.linalg.environment import choice
+    ooc = choice("REDUCED_CASE_OUT_OF_CORE") != "never"
     if (0.5 * need if ooc else need) > limit:
         fit = int((limit / (0.5 if ooc else 1.0) - BASE_B) / REDUCE_PER_NODE_B)
-        raise ConfigError(f"mesh: {n_nodes} nodes need ~{_gb(need)} to reduce ({_gb(REDUCE_PER_NODE_B * 853e3)} "
+        what = (f"mesh_size (--mesh-size): {mesh_size:g} m gives at least ~{n_nodes:.3g} nodes (estimated from the "
+                "solid volume, before meshing), which" if mesh_size else f"mesh: {n_nodes} nodes")
+        raise ConfigError(f"{what} need ~{_gb(need)} to reduce ({_gb(REDUCE_PER_NODE_B * 853e3)} "
                           f"measured at 0.85 M nodes{', about half with the factor out of core' if ooc else ''}); the "
                           f"limit is {_gb(limit)} (available memory): use a coarser --mesh-size (~{fit} nodes fit)")
     return need

@@ -194,9 +194,26 @@ def load(path: str | Path | None = None) -> GearboxConfig:
 
 
 def read_toml(path, field: str) -> dict:
-    """A TOML file as a dict; a missing file or bad TOML is a one-line ConfigError naming ``field``."""
+    """A gearbox TOML file as a dict (a relative ``case.file`` in it made absolute against the file's folder);
+    a missing file or bad TOML is a one-line ConfigError naming ``field``."""
     p = Path(path)
-    return parse_toml(read_text_file(p, field), f"{field}: {p.name}")
+    return anchor_case_file(parse_toml(read_text_file(p, field), f"{field}: {p.name}"), p.parent)
+
+
+def anchor_path(value, base_dir: Path):
+    """A relative path string ``value`` made absolute against ``base_dir`` (the folder of the file that names it,
+    not the current directory); anything else unchanged."""
+    if isinstance(value, str) and value.strip() and not Path(value).expanduser().is_absolute():
+        return str((Path(base_dir) / value).absolute())
+    return value
+
+
+def anchor_case_file(table: dict, base_dir: Path) -> dict:
+    """``table`` with its ``[case] file`` anchored at ``base_dir`` (:func:`anchor_path`)."""
+    case = table.get("case") if isinstance(table, dict) else None
+    if isinstance(case, dict) and "file" in case:
+        return {**table, "case": {**case, "file": anchor_path(case["file"], base_dir)}}
+    return table
 
 
 def loads(text: str) -> GearboxConfig:

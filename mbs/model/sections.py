@@ -170,7 +170,8 @@ class Case:
                                        plausible=(1e5, 1e10, "rubber and wire-rope isolators; the paper sweeps 1e7-8e8"))
     isolator_damping: float = option(DEFAULT_C_RADIAL_NS_M, "damping", 0.0, 1e10, "radial isolator damping [N·s/m] (paper 6.6e5)",
                                      plausible=(1e2, 1e7, "elastomer isolators"))
-    file: str = option("", None, doc="path of a reduced-case .npz to use instead of the default twin-layer case")
+    file: str = option("", None, doc="path of a reduced-case .npz to use instead of the default twin-layer case "
+                       "(relative to the file that names it)")
     inner_shell_mass_scale: float = option(1.0, None, 0.1, 10.0, "uniform density factor of the inner shell of the "
                                            "default twin-layer case (sensitivity studies) [-]")
     isolator_rows: tuple = option((), "length", 0.0, 10.0, "axial positions of the isolator rings of the default "

@@ -50,7 +50,8 @@ from gearbox_base.files import parse_toml, read_text_file
 from ...api import SOLVERS
 from ...model.options import known_tables, settings_table
 from gearbox_base.units import ConfigError, to_si
-from ...model.config import OVERRIDABLE, _merge, default_toml_text, from_dict, read_toml
+from ...model.config import (OVERRIDABLE, _merge, anchor_case_file, anchor_path, default_toml_text, from_dict,
+                             read_toml)
 from ...model.sections import SECTIONS, LumpedStage
 
 MODES = ("product", "zip")
@@ -169,7 +170,7 @@ def _base_table(base_file, inline: dict, base_dir: Path) -> dict:
         user = read_toml(bp, "sweep.base")
     if not isinstance(inline, dict):
         raise ConfigError("config: expected a table of gearbox settings")
-    user = _merge(user, inline)
+    user = _merge(user, anchor_case_file(inline, base_dir))
     if "lumped_stage" in user:
         return user
     return _merge(tomllib.loads(default_toml_text()), user)
@@ -352,11 +353,14 @@ def spec_from_dict(table: dict, base_dir: str | Path = ".", source_text: str = "
     params_t = table.get("parameters", {})
     if not isinstance(params_t, dict):
         raise ConfigError("parameters: expected a table of dotted config paths")
+    params_t = {k: [anchor_path(x, base_dir) for x in v] if k == "case.file" and isinstance(v, list) else v
+                for k, v in params_t.items()}       # case files named in the sweep file: relative to it
     params = tuple(_parameter(k, v, base, seed) for k, v in params_t.items())
 
     cases_t = table.get("cases", [])
     if not isinstance(cases_t, list) or not all(isinstance(c, dict) for c in cases_t):
         raise ConfigError("cases: expected an array of tables ([[cases]])")
+    cases_t = [{k: anchor_path(v, base_dir) if k == "case.file" else v for k, v in c.items()} for c in cases_t]
     for i, c in enumerate(cases_t):
         if not c:
             raise ConfigError(f"cases[{i}]: empty case")
