@@ -174,7 +174,8 @@ def _check_headers(heads: dict, field: str, name: str, what: str) -> None:
     if len(shape) != 1:
         raise ConfigError(f"{field}: {name} array 'dof_names' has shape {shape}, not a list of DOF names; give {what}")
     n = shape[0]
-    m = heads["master_names"][0][0] if len(heads.get("master_names", ((0,),))[0]) == 1 else -1
+    mn = heads.get("master_names")
+    m = mn[0][0] if mn and len(mn[0]) == 1 else -1
     for k, rule in _SHAPES.items():
         if k in heads and heads[k][0] != rule(n, m):
             raise ConfigError(f"{field}: {name} array {k!r} has shape {heads[k][0]} (read from its header), expected "

@@ -10,8 +10,13 @@ slopes rounded up):
 * transient: 350 MB + 40 B per DOF and sample (q, q̇ and Exudyn's histories: 1.5 kB/sample measured
   at 43 DOFs, 13.7 kB at 425) over the recorded window and one settling chunk (≤ 1 s) + 1.2 kB per sample.
 
-``results.nc`` holds (3·bearings + meshes + 2) doubles per sample (20.4 MB for the default window).
-The limit is the memory available now (``MemAvailable``), or ``GEARBOX_MEMORY_LIMIT_GB``.
+The disk a command writes, measured on the default window (51,200 samples): ``results.nc`` 20.46 MB (69 kB
+fixed + 398 B per sample, from 1.34 MB at 3,200 samples), a figure 67-187 kB, ``summary.json`` 21 kB; a sweep
+case record (``cases/<key>.json``) 25 kB.  The estimates round these up (:data:`DISK_PER_SAMPLE_B`,
+:data:`FIGURE_B` ...) and are checked against the free space of ``--out``'s file system before any work,
+with the figures in MB where GB would read 0.0.
+
+The memory limit is the memory available now (``MemAvailable``), or ``GEARBOX_MEMORY_LIMIT_GB``.
 """
 from __future__ import annotations
 
@@ -27,7 +32,12 @@ PHASOR_CAP_B = 1024 * 2 ** 20
 LINES = 400                 # phasor lines assumed before the solve (measured 181 rigid, 387 reduced)
 PER_SAMPLE_B = 1.2e3
 PER_DOF_SAMPLE_B = 40.0
-DISK_PER_SAMPLE_B = 8 * (3 * 10 + 16 + 2)     # 10 bearings, 16 meshes
+DISK_PER_SAMPLE_B = 410.0  # results.nc per time sample (398 B measured)
+RESULTS_FIXED_B = 100e3    # results.nc without its histories (69 kB measured)
+FIGURE_B = 200e3           # one PNG (67-187 kB measured)
+SUMMARY_B = 50e3           # summary.json (21 kB measured)
+CASE_RECORD_B = 40e3       # one sweep or design record, cases/<key>.json (25 kB measured)
+RUN_FIGURES = 5            # figures of gearbox run / transient
 
 
 def available_bytes() -> float:
@@ -82,9 +92,13 @@ def _periods_that_fit(solver, n_dof, settle, limit, spp) -> int:
     return lo
 
 
-def check_disk(out, cfg, n_periods: int | None = None, files: int = 1) -> None:
-    """Refuse when ``results.nc`` (``files`` of them) would not fit on the file system of ``out``."""
-    need = files * samples(cfg, n_periods) * DISK_PER_SAMPLE_B
+def results_bytes(n_samples: int) -> float:
+    """Size of one ``results.nc`` of ``n_samples`` time samples [B]."""
+    return RESULTS_FIXED_B + n_samples * DISK_PER_SAMPLE_B
+
+
+def check_free(out, need: float, what: str, hint: str = "shorten the window or give --out elsewhere") -> None:
+    """Refuse when ``need`` bytes (``what`` they are) would not fit on the file system of ``out``."""
     p = Path(out).absolute()
     while not p.exists() and p != p.parent:
         p = p.parent
@@ -93,8 +107,29 @@ def check_disk(out, cfg, n_periods: int | None = None, files: int = 1) -> None:
     except OSError:
         return
     if need > free:
-        raise ConfigError(f"--out: results.nc would take ~{_gb(need)}, the file system of {str(p)!r} has {_gb(free)} free; "
-                          "shorten the window or give --out elsewhere")
+        raise ConfigError(f"--out: {what} would take ~{_gb(need)}, the file system of {str(p)!r} has {_gb(free)} "
+                          f"free; {hint}")
+
+
+def check_disk(out, cfg, n_periods: int | None = None, files: int = 1, figures: int = RUN_FIGURES) -> None:
+    """Refuse when the outputs of a run -- ``files`` results.nc, ``figures`` PNGs, the summary -- would not fit
+    on the file system of ``out``."""
+    need = files * results_bytes(samples(cfg, n_periods)) + figures * FIGURE_B + SUMMARY_B
+    what = f"results.nc{f' ({files} of them)' if files > 1 else ''}" + (f", {figures} figures" if figures else "") + \
+        " and summary.json"
+    check_free(out, need, what)
+
+
+def check_sweep_disk(out, cases, save_results: bool, figures: bool) -> None:
+    """Refuse a sweep whose store (a record per case, its results.nc with ``save_results``), sweep.nc, summary
+    and figures would not fit on the file system of ``out`` (the cases already in the store count too: a
+    conservative bound)."""
+    per = CASE_RECORD_B + (results_bytes(max(c.config["solver"]["n_mesh_periods"] * c.config["solver"]
+                                             ["samples_per_period"] for c in cases)) if save_results and cases else 0)
+    need = len(cases) * (per + 2e3) + SUMMARY_B + (6 * FIGURE_B if figures else 0)
+    check_free(out, need, f"the store of {len(cases)} cases{' with their results.nc' if save_results else ''}, "
+               "sweep.nc, summary.json" + (" and the figures" if figures else ""),
+               "give --out elsewhere or sweep fewer cases")
 
 
 REDUCE_PER_NODE_B = 15e3    # gearbox reduce, peak: 12.1 GB measured at 853k nodes (Tet10, 2 shells)

@@ -36,11 +36,12 @@ def montecarlo(study: Path = typer.Argument(..., help="Monte-Carlo study TOML (s
     from ..studies.montecarlo.report import text, write
     from ..studies.montecarlo.variables import variables
     from ..studies.sweep.executors import check_options, make_executor
+    from ..model.options import seed_value
     with _guard():
         if samples is not None and samples < 1:
             raise ConfigError(f"--samples: must be >= 1, got {samples}")
-        if seed is not None and seed < 0:
-            raise ConfigError(f"--seed: must be >= 0, got {seed}")
+        if seed is not None:
+            seed_value(seed, "--seed")
         st = load_study(study)
         check_options(serial=serial, scheduler=scheduler, n_workers=workers)
         if not any(v.units for v in variables(st)):

@@ -35,9 +35,10 @@ def sweep(target: Path = typer.Argument(..., help="sweep TOML (with --status: a 
           figures: bool = typer.Option(True, help="write the Figs 9–14 style PNGs")):
     """Parametric sweep (any config field, any solver) on dask → resumable store, sweep.nc, summary.json, figures."""
     from ..studies.sweep import ResultStore, load_spec, make_executor, run_sweep
-    from ..studies.sweep.cases import generate_cases
+    from ..studies.sweep.cases import count_cases, generate_cases
     from ..studies.sweep.executors import check_options
     from ..studies.sweep.runner import pending_cases
+    from .budget import check_sweep_disk
     with _guard():
         if status:
             _status(target, out)
@@ -45,13 +46,17 @@ def sweep(target: Path = typer.Argument(..., help="sweep TOML (with --status: a 
         if target.is_dir():
             raise ConfigError(f"sweep: {str(target)!r} is a directory; give a sweep TOML (or use --status)")
         spec = load_spec(target)
-        generate_cases(spec)  # validate everything before touching --out or starting a cluster
+        n = count_cases(spec)           # in closed form: a runaway grid is refused before it is generated
+        if n > 2000:
+            typer.echo(f"sweep: {n} cases; resolving them", err=True)
+        cases = generate_cases(spec)    # validate everything, once, before touching --out or starting a cluster
         out = check_out(out or Path("out") / target.stem, store=True, marker="manifest.json")
         check_options(serial=serial, scheduler=scheduler, n_workers=workers)
-        _check_memory(spec, generate_cases(spec), 1 if serial else (workers or _cores()))
+        _check_memory(spec, cases, 1 if serial else (workers or _cores()))
+        check_sweep_disk(out, cases, spec.save_results, figures)
         store = ResultStore(out)
         store.remove_stale()
-        todo = pending_cases(store, generate_cases(spec), retry_failed)
+        todo = pending_cases(store, cases, retry_failed)
         others = store.claimed_by_others()
         if others:
             typer.echo(f"another sweep is running on {out} ({', '.join(sorted(set(others.values())))}, computing "
@@ -61,7 +66,8 @@ def sweep(target: Path = typer.Argument(..., help="sweep TOML (with --status: a 
         try:
             typer.echo(f"{len(todo)} case(s) to compute" + (f" on {executor.describe()}" if executor else "") + f" -> {out}",
                        err=True)
-            rep = run_sweep(spec, out, executor=executor, progress=True, retry_failed=retry_failed, figures=figures)
+            rep = run_sweep(spec, out, executor=executor, progress=True, retry_failed=retry_failed, figures=figures,
+                            cases=cases)
         except KeyboardInterrupt:
             _close_quietly(executor)
             executor = None
@@ -83,11 +89,11 @@ def _cores() -> int:
 
 def _check_memory(spec, cases, parallel: int) -> None:
     """The longest window of the sweep, ``parallel`` cases at once, must fit (see mbs.cli.budget)."""
-    from .budget import check_memory, samples
+    from .budget import check_memory
     from ..model.config import from_dict
     if not cases:
         return
-    longest = max(cases, key=lambda c: samples(from_dict(c.config)))
+    longest = max(cases, key=lambda c: c.config["solver"]["n_mesh_periods"] * c.config["solver"]["samples_per_period"])
     check_memory(from_dict(longest.config), spec.solver, 43, parallel=parallel, settle_auto=True,
                  window_field=f"case {longest.index}: [solver] n_mesh_periods")
 

@@ -60,12 +60,10 @@ class GearboxConfig:
     def as_dict(self) -> dict:
         out = {}
         for name in ("operating", "differential", "encased", "floating", "material", "masses", "mesh",
-                     "bearings", "errors", "case", "solver", "coupling"):
-            out[name] = to_table(getattr(self, name))
-        out["overrides"] = dict(self.overrides)
-        out["bearing_coefficients"] = {k: dict(v) for k, v in self.bearing_coefficients.items()}
+                     "bearings", "errors", "case", "solver", "coupling", "overrides", "bearing_coefficients"):
+            out[name] = section_table(name, getattr(self, name))
         if self.lumped_stage is not None:
-            out["lumped_stage"] = to_table(self.lumped_stage)
+            out["lumped_stage"] = section_table("lumped_stage", self.lumped_stage)
         return out
 
     def with_changes(self, **sections) -> "GearboxConfig":
@@ -115,6 +113,28 @@ def _type_name(v) -> str:
         type(v), type(v).__name__)
 
 
+def section_table(name: str, value) -> dict:
+    """The plain table (SI values) of one section of a :class:`GearboxConfig` (as in :meth:`GearboxConfig.as_dict`)."""
+    if name == "overrides":
+        return dict(value)
+    if name == "bearing_coefficients":
+        return {k: dict(v) for k, v in value.items()}
+    return to_table(value)
+
+
+def build_section(name: str, value):
+    """One section of a :class:`GearboxConfig` from its table (checked as in :func:`from_dict`, which calls it)."""
+    if name == "overrides":
+        return _parse_overrides(value)
+    if name == "bearing_coefficients":
+        return _parse_bearings(value)
+    if name == "lumped_stage":
+        return build(LumpedStage, value, "lumped_stage")
+    if name == "encased":
+        return build(SECTIONS[name], {**to_table(encased_default()), **value}, name)
+    return build(SECTIONS[name], value, name)
+
+
 def from_dict(table: dict) -> GearboxConfig:
     """Build a validated :class:`GearboxConfig` from a TOML-like dict (user values over defaults)."""
     if not isinstance(table, dict):
@@ -132,23 +152,14 @@ def from_dict(table: dict) -> GearboxConfig:
         raise ConfigError("solver.carrier_bearing_coupling: moved to [coupling] carrier_bearing_coupling "
                           "('exact' or 'paper')")
     kwargs = {}
-    for name, cls in SECTIONS.items():
+    for name in (*SECTIONS, "overrides", "bearing_coefficients"):
         if name in table:
-            base = {} if name != "encased" else to_table(encased_default())
-            if name == "encased":
-                merged = {**base, **table[name]}
-                kwargs[name] = build(cls, merged, name)
-            else:
-                kwargs[name] = build(cls, table[name], name)
-    if "overrides" in table:
-        kwargs["overrides"] = _parse_overrides(table["overrides"])
-    if "bearing_coefficients" in table:
-        kwargs["bearing_coefficients"] = _parse_bearings(table["bearing_coefficients"])
+            kwargs[name] = build_section(name, table[name])
     if "lumped_stage" in table:
         compound = sorted(set(table) & (set(SECTIONS) - {"solver", "operating", "coupling"}))
         if compound:
             raise ConfigError(f"lumped_stage: a lumped single stage cannot be combined with [{compound[0]}]")
-        kwargs["lumped_stage"] = build(LumpedStage, table["lumped_stage"], "lumped_stage")
+        kwargs["lumped_stage"] = build_section("lumped_stage", table["lumped_stage"])
     cfg = GearboxConfig(**kwargs)
     if cfg.lumped_stage is None:
         _check_error_names(cfg)

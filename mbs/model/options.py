@@ -9,6 +9,7 @@ for unknown keys, wrong types, wrong units, NaN or out-of-range values.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import typing
 import warnings
@@ -103,20 +104,35 @@ def _scalar(value, meta: dict, path: str):
     return _check_number(x, meta, path)
 
 
-def build(cls, table: dict, path: str = ""):
-    """Instantiate dataclass ``cls`` from a TOML ``table`` (missing keys take defaults)."""
-    hints = typing.get_type_hints(cls)
-    fields = {f.name: f for f in dataclasses.fields(cls)}
+@functools.lru_cache(maxsize=None)
+def _schema(cls) -> tuple[dict, dict]:
+    """(type hints, fields by name) of a section class: resolving the hints is most of the cost of a build."""
+    return typing.get_type_hints(cls), {f.name: f for f in dataclasses.fields(cls)}
+
+
+def _converted(cls, table: dict, path: str) -> dict:
+    hints, fields = _schema(cls)
     unknown = set(table) - set(fields)
     if unknown:
         name = sorted(unknown)[0]
         where = f"{path}.{name}" if path else name
         raise ConfigError(f"{where}: unknown setting; allowed here: {', '.join(sorted(fields))}")
-    kwargs = {}
-    for name, value in table.items():
-        f = fields[name]
-        kwargs[name] = _convert(value, hints[name], dict(f.metadata), f"{path}.{name}" if path else name)
-    obj = cls(**kwargs)
+    return {name: _convert(value, hints[name], dict(fields[name].metadata), f"{path}.{name}" if path else name)
+            for name, value in table.items()}
+
+
+def build(cls, table: dict, path: str = ""):
+    """Instantiate dataclass ``cls`` from a TOML ``table`` (missing keys take defaults)."""
+    return _validated(cls(**_converted(cls, table, path)), path)
+
+
+def rebuild(obj, table: dict, path: str = ""):
+    """``obj`` (a built section) with the fields of ``table`` converted and replaced, checked like :func:`build`
+    (what ``build`` gives for obj's own table with ``table`` laid over it, converting only ``table``)."""
+    return replaced(obj, _converted(type(obj), table, path), path)
+
+
+def _validated(obj, path: str):
     check = getattr(obj, "validate", None)
     if check is not None:
         check(path)
@@ -125,20 +141,31 @@ def build(cls, table: dict, path: str = ""):
 
 def to_table(obj) -> dict:
     """Dataclass -> plain nested dict of SI values (for provenance and resolved-config output)."""
-    out = {}
-    for f in dataclasses.fields(obj):
-        v = getattr(obj, f.name)
-        if dataclasses.is_dataclass(v):
-            out[f.name] = to_table(v)
-        elif isinstance(v, tuple):
-            out[f.name] = list(v)
-        elif isinstance(v, dict):
-            out[f.name] = dict(v)
-        elif isinstance(v, float) and not math.isfinite(v):
-            out[f.name] = str(v)
-        else:
-            out[f.name] = v
-    return out
+    return {f.name: plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+
+
+def plain(v):
+    """One field's value as :func:`to_table` writes it (a section as a table, a tuple as a list ...)."""
+    if dataclasses.is_dataclass(v):
+        return to_table(v)
+    if isinstance(v, tuple):
+        return list(v)
+    if isinstance(v, dict):
+        return dict(v)
+    if isinstance(v, float) and not math.isfinite(v):
+        return str(v)
+    return v
+
+
+def convert_field(cls, name: str, value, path: str):
+    """Field ``name`` of section class ``cls`` converted from ``value`` as :func:`build` does (``path``: the
+    section's dotted name, for messages)."""
+    return _converted(cls, {name: value}, path)[name]
+
+
+def replaced(obj, converted: dict, path: str = ""):
+    """``obj`` with the already converted fields ``converted`` replaced, checked like :func:`build`."""
+    return _validated(dataclasses.replace(obj, **converted), path)
 
 
 # ----------------------------------------------------------------- study files (sweep, optimize, montecarlo)
@@ -164,4 +191,12 @@ def integer_at_least(value, where: str, lo: int = 1) -> int:
     """``value`` if it is an integer >= ``lo`` (not a bool), else a one-line ConfigError at ``where``."""
     if isinstance(value, bool) or not isinstance(value, int) or value < lo:
         raise ConfigError(f"{where}: expected an integer >= {lo}, got {value!r}")
+    return value
+
+
+def seed_value(value, where: str, bits: int = 64) -> int:
+    """A random seed: an integer in [0, 2**bits - 1] (the range numpy's generators and the NetCDF attribute take;
+    pymoo's legacy seeding takes 32 bits), else a one-line ConfigError at ``where`` before any work."""
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value < 2 ** bits:
+        raise ConfigError(f"{where}: expected an integer in [0, 2**{bits} - 1 = {2 ** bits - 1}], got {value!r}")
     return value

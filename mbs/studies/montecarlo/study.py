@@ -52,7 +52,7 @@ import numpy as np
 
 from gearbox_base.files import parse_toml, read_text_file
 
-from ...model.options import integer_at_least, known_tables, settings_table
+from ...model.options import integer_at_least, known_tables, seed_value, settings_table
 from gearbox_base.units import ConfigError, to_si
 from ...model.config import from_dict, member_names
 from ..sweep.spec import _base_table
@@ -211,9 +211,7 @@ def study_from_dict(table: dict, base_dir=".", source_text: str = "") -> MonteCa
     known_tables(table, _TABLES, "a Monte-Carlo study")
     mc = settings_table(table.get("montecarlo", {}), "montecarlo", _KEYS)
     samples = integer_at_least(mc.get("samples", 10000), "montecarlo.samples")
-    seed = mc.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ConfigError(f"montecarlo.seed: expected an integer >= 0, got {seed!r}")
+    seed = seed_value(mc.get("seed", 0), "montecarlo.seed")
     chunk = integer_at_least(mc.get("chunk", 2048), "montecarlo.chunk")
     solver, precision = mc.get("solver", "fourier"), mc.get("precision", "single")
     if solver not in SOLVERS:

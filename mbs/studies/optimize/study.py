@@ -56,7 +56,7 @@ from pathlib import Path
 
 from gearbox_base.files import existing_file, parse_toml, read_text_file
 
-from ...model.options import integer_at_least, known_tables, settings_table
+from ...model.options import integer_at_least, known_tables, seed_value, settings_table
 from gearbox_base.units import ConfigError, to_si
 from ...analyses.campbell import ORDERS
 from ...model.config import Case, from_dict
@@ -260,7 +260,7 @@ def study_from_dict(table: dict, base_dir: Path = Path("."), source_text: str = 
     opt = settings_table(table.get("optimize", {}), "optimize", _KEYS)
     population = integer_at_least(opt.get("population", 16), "optimize.population", 2)
     generations = integer_at_least(opt.get("generations", 6), "optimize.generations", 1)
-    seed = integer_at_least(opt.get("seed", 1), "optimize.seed", 0)
+    seed = seed_value(opt.get("seed", 1), "optimize.seed", bits=32)      # pymoo seeds numpy's legacy generator
     report = integer_at_least(opt.get("report", 3), "optimize.report", 0)
     solver = opt.get("solver", "fourier")
     if solver not in SOLVERS:

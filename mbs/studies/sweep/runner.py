@@ -103,15 +103,17 @@ def _claim_each(store, cases, save, rep, claimed, retry_failed, since, taken: di
 
 def run_sweep(spec: SweepSpec, out, executor: Executor | None = None, progress: bool = False,
               retry_failed: bool = False, figures: bool = True,
-              on_record: Callable[[dict], None] | None = None) -> SweepReport:
+              on_record: Callable[[dict], None] | None = None, cases: list[Case] | None = None) -> SweepReport:
     """Compute every case of ``spec`` that ``out`` does not hold yet; write the combined view and figures.
 
     ``executor`` defaults to a LocalCluster sized to the machine (closed afterwards).  Each case
     is written to the store the moment it finishes; ``on_record`` is called after each write.
-    An interruption (KeyboardInterrupt, a kill) loses only the running cases.
+    ``cases``: :func:`generate_cases` of ``spec`` if the caller has them already.  An interruption
+    (KeyboardInterrupt, a kill) loses only the running cases and writes nothing else: the combined view and
+    the figures are written only by a call that ends normally.
     """
     t0 = time.perf_counter()
-    cases = generate_cases(spec)            # all validation happens before anything is written
+    cases = generate_cases(spec) if cases is None else cases    # all validation before anything is written
     store = ResultStore(out)
     store.remove_stale()
     manifest = store.write_manifest(spec, cases, dimensions(spec))
@@ -145,14 +147,14 @@ def run_sweep(spec: SweepSpec, out, executor: Executor | None = None, progress: 
         bar.close(complete=sys.exc_info()[0] is None)
         if own:
             executor.close()
-        st = store.status(manifest)
-        rep.done, rep.failed, rep.pending = len(st["done"]), len(st["failed"]), len(st["pending"])
-        if st["done"] or st["failed"]:
-            ds = store.write_combined(manifest)
-            if figures and st["done"]:
-                from .figures import sweep_figures
-                rep.figures = sweep_figures(ds, store.root / "figures")
-        rep.elapsed_s = time.perf_counter() - t0
+    st = store.status(manifest)       # not after an interruption: it keeps only the finished cases
+    rep.done, rep.failed, rep.pending = len(st["done"]), len(st["failed"]), len(st["pending"])
+    if st["done"] or st["failed"]:
+        ds = store.write_combined(manifest)
+        if figures and st["done"]:
+            from .figures import sweep_figures
+            rep.figures = sweep_figures(ds, store.root / "figures")
+    rep.elapsed_s = time.perf_counter() - t0
     return rep
 
 

@@ -48,7 +48,7 @@ import numpy as np
 from gearbox_base.files import parse_toml, read_text_file
 
 from ...api import SOLVERS
-from ...model.options import known_tables, settings_table
+from ...model.options import known_tables, seed_value, settings_table
 from gearbox_base.units import ConfigError, to_si
 from ...model.config import (OVERRIDABLE, _merge, anchor_case_file, anchor_path, default_toml_text, from_dict,
                              read_toml)
@@ -330,9 +330,7 @@ def spec_from_dict(table: dict, base_dir: str | Path = ".", source_text: str = "
     mode = sw.get("mode", "product")
     if mode not in MODES:
         raise ConfigError(f"sweep.mode: {mode!r} is not allowed, choose product or zip")
-    seed = sw.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ConfigError(f"sweep.seed: expected an integer >= 0, got {seed!r}")
+    seed = seed_value(sw.get("seed", 0), "sweep.seed")
     sample = sw.get("sample")
     if sample is not None:
         _count(sample, "sweep.sample")
