@@ -229,7 +229,7 @@ def test_bad_studies_are_one_line_errors_and_write_nothing(tmp_path, patch, mess
 
 def test_bad_options_are_one_line_errors(tmp_path):
     p = _write(tmp_path, STUDY.format(precision="single"))
-    for args, message in ((["--samples", "0"], "--samples: must be >= 1"), (["--seed", "-1"], "--seed: must be >= 0"),
+    for args, message in ((["--samples", "0"], "--samples: must be >= 1"), (["--seed", "-1"], "--seed: expected an integer in [0, 2**64 - 1"),
                           (["--scheduler", "localhost:8786"], "--scheduler: 'localhost:8786' is not a scheduler address")):
         r = CliRunner().invoke(app, ["montecarlo", str(p), "--out", str(tmp_path / "mc"), *args])
         assert r.exit_code == 2 and message in r.output, r.output

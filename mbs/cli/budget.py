@@ -151,3 +151,27 @@ def check_reduction_memory(n_nodes: int, mesh_size: float | None = None) -> floa
                           f"measured at 0.85 M nodes{', about half with the factor out of core' if ooc else ''}); the "
                           f"limit is {_gb(limit)} (available memory): use a coarser --mesh-size (~{fit} nodes fit)")
     return need
+
+
+def check_montecarlo(out, cfg, n_samples: int, n_units: int, n_inputs: int, figures: bool) -> None:
+    """Refuse a Monte-Carlo run whose memory or disk would not fit, before any unit response.
+
+    Per sample it keeps ``n_inputs`` inputs and 5P + 11 outputs (P planets: per-planet LSC of both mesh kinds,
+    B of two stages, peak and both RMS of the P + 2 journals and planets and the foundation), as doubles: three
+    copies at the peak (chunks, the concatenation, the dataset and its statistics); on disk samples.nc and the
+    chunks kept for a resume.  Independently of the samples, the histories of the 1 + ``n_units`` unit
+    responses, twice (the histories and the tables made of them)."""
+    planets = cfg.differential.n_planets + cfg.encased.n_planets
+    values = n_inputs + 5 * planets + 11
+    T = samples(cfg)
+    tables = 2 * 8.0 * (1 + n_units) * T * (2 * planets + 2 * (planets + 3))
+    need = BASE_B + tables + 3 * 8.0 * values * n_samples
+    limit = available_bytes()
+    if need > limit:
+        fit = max(0, int((limit - BASE_B - tables) / (3 * 8.0 * values)))
+        raise ConfigError(f"--samples / montecarlo.samples: {n_samples} samples × {values} values each and "
+                          f"{1 + n_units} unit responses of {T} time samples need ~{_gb(need)}; the limit is "
+                          f"{_gb(limit)} (available memory): at most ~{fit} samples fit")
+    disk = 2 * 8.0 * values * n_samples + (8 * FIGURE_B if figures else 0) + SUMMARY_B
+    check_free(out, disk, f"samples.nc and the chunks kept for a resume ({n_samples} samples)" +
+               (" and the figures" if figures else ""), "give --out elsewhere or draw fewer samples")

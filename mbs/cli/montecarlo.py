@@ -3,7 +3,9 @@
     gearbox montecarlo STUDY.toml --out DIR [--samples N] [--seed S] [--scheduler tcp://HOST:PORT]
 
 Input errors are one line (exit 2) and nothing is written; the files appear in DIR only once the
-whole run has finished.
+whole run has finished.  One run at a time on DIR (a second one is refused in one line); every finished
+chunk of samples is kept in DIR/chunks until then, so a killed run started again resumes from them
+(:mod:`mbs.studies.montecarlo.chunks`) and gives the same numbers as an uninterrupted one.
 """
 from __future__ import annotations
 
@@ -37,25 +39,55 @@ def montecarlo(study: Path = typer.Argument(..., help="Monte-Carlo study TOML (s
     from ..studies.montecarlo.variables import variables
     from ..studies.sweep.executors import check_options, make_executor
     from ..model.options import seed_value
+    from .budget import check_montecarlo
+    from .io import check_out
+    from gearbox_base.locks import exclusive_run
     with _guard():
         if samples is not None and samples < 1:
             raise ConfigError(f"--samples: must be >= 1, got {samples}")
         if seed is not None:
             seed_value(seed, "--seed")
+        out = check_out(out)
         st = load_study(study)
         check_options(serial=serial, scheduler=scheduler, n_workers=workers)
-        if not any(v.units for v in variables(st)):
+        vs = variables(st)
+        if not any(v.units for v in vs):
             raise ConfigError("errors: every distribution is zero; nothing to sample")
-        executor = make_executor(serial=serial, scheduler=scheduler, n_workers=workers, dashboard=dashboard)
-        try:
-            typer.echo(f"Monte Carlo on {executor.describe()} -> {out}", err=True)
-            res = run_montecarlo(st, executor, samples=samples, seed=seed, progress=True)
-        except RuntimeError as e:           # a unit response or a chunk failed in a worker
-            _fail(str(e).splitlines()[0], 1)
-        finally:
-            executor.close()
-        with _staged_output(out) as tmp:
-            s = write(res, tmp, figures=figures)
+        n = st.samples if samples is None else samples
+        check_montecarlo(out, st.config(), n, sum(len(v.units) for v in vs), sum(len(v.inputs) for v in vs), figures)
+        with exclusive_run(out, "montecarlo"):      # a second run on this --out is refused, not mixed in
+            _replacing(out, st, n, st.seed if seed is None else seed)
+            executor = make_executor(serial=serial, scheduler=scheduler, n_workers=workers, dashboard=dashboard)
+            try:
+                typer.echo(f"Monte Carlo on {executor.describe()} -> {out}", err=True)
+                res = run_montecarlo(st, executor, samples=samples, seed=seed, progress=True, out=out)
+            except RuntimeError as e:           # a unit response or a chunk failed in a worker
+                _fail(str(e).splitlines()[0], 1)
+            except KeyboardInterrupt:
+                _fail(f"interrupted; the finished sample chunks are kept in {out}/chunks; run the same command "
+                      "again to resume", 130)
+            finally:
+                executor.close()
+            with _staged_output(out) as tmp:
+                s = write(res, tmp, figures=figures)
+            res.chunks.drop()
     typer.echo(text(s))
+    if res.meta.get("chunks_reused"):
+        typer.echo(f"resumed: {res.meta['chunks_reused']} finished chunk(s) of an interrupted run reused", err=True)
     typer.echo(f"wrote {out}/samples.nc, {out}/summary.json" + (f" and {len(s.get('figures', []))} figures"
                                                                   if figures else ""))
+
+
+def _replacing(out: Path, st, n: int, seed: int) -> None:
+    """Say so (one warning line) when --out holds the results of another run, which this one replaces."""
+    import json
+    import warnings
+
+    from gearbox_base.units import InputWarning
+    try:
+        old = json.loads((out / "summary.json").read_text())
+    except (OSError, ValueError):
+        return
+    if (old.get("samples"), old.get("seed"), old.get("title")) != (n, seed, st.title):
+        warnings.warn(f"--out: replacing the results of an earlier run in {str(out)!r} ({old.get('samples')} samples, "
+                      f"seed {old.get('seed')}, {old.get('title')!r})", InputWarning)

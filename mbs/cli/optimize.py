@@ -4,7 +4,9 @@
 
 Needs pymoo (``pip install 'marine-gearbox[optimize]'``).  Every evaluated design is kept in
 DIR/cases/ the moment it finishes (the store of ``gearbox sweep``); a killed run started again
-computes only what is missing.  Input errors are one line (exit 2) and nothing is written.
+computes only what is missing, and a second run on DIR shares the designs (each computed once: claimed
+before it is computed, waited for when the other run has claimed it).  Input errors are one line
+(exit 2) and nothing is written.
 """
 from __future__ import annotations
 
@@ -44,23 +46,31 @@ def optimize(study: Path = typer.Argument(..., help="isolator-design study TOML 
     from ..studies.optimize.study import load_study
     from ..studies.sweep.executors import check_options, make_executor
     from ..studies.sweep.store import ResultStore
+    from .io import check_out
+    from gearbox_base.locks import exclusive_run
     with _guard():
         _need_pymoo()
+        out = check_out(out)
         st = load_study(study)
         check_options(serial=serial, scheduler=scheduler, n_workers=workers)
-        if out.exists() and not out.is_dir():
-            raise ConfigError(f"--out: {str(out)!r} is a file")
+        store = ResultStore(out)
+        store.remove_stale()
+        others = store.claimed_by_others()
+        if others:
+            typer.echo(f"another optimisation is running on {out} ({', '.join(sorted(set(others.values())))}): this "
+                       "one computes only the designs nobody has claimed and shares the others, each computed once",
+                       err=True)
         executor = make_executor(serial=serial, scheduler=scheduler, n_workers=workers, dashboard=dashboard)
         try:
             typer.echo(f"optimising on {executor.describe()} -> {out} "
-                       f"({len(ResultStore(out).keys())} design(s) already in the store)", err=True)
+                       f"({len(store.keys())} design(s) already in the store)", err=True)
             res = run_optimize(st, out, executor, progress=True)
         except KeyboardInterrupt:
             _fail(f"interrupted; {len(ResultStore(out).keys())} evaluated design(s) kept in {out}/cases; "
                   "run the same command again to resume", 130)
         finally:
             executor.close()
-        with _staged_output(out) as tmp:
+        with exclusive_run(out, "optimize", wait=True), _staged_output(out) as tmp:   # one writer at a time
             (tmp / "study.toml").write_text(st.source_text)
             doc = write(res, tmp, progress=True)
     c = doc["comparison"]

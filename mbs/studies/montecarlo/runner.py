@@ -23,6 +23,7 @@ from ...model.config import from_dict
 from .evaluate import evaluate
 from .responses import nominal_loads, unit_job
 from .tables import build_tables
+from .chunks import ChunkStore, fingerprint
 
 
 @dataclass
@@ -38,6 +39,7 @@ class MonteCarloResult:
     seed: int
     timings: dict = field(default_factory=dict)
     meta: dict = field(default_factory=dict)
+    chunks: ChunkStore | None = None     # where the finished chunks are kept (dropped once the results are written)
 
     @property
     def n(self) -> int:
@@ -81,9 +83,31 @@ def unit_responses(prep: dict, executor: Executor, progress: bool = False) -> li
     return [got[j["key"]] for j in prep["jobs"]]
 
 
+def _sample_chunks(jobs: list[dict], executor: Executor, store: ChunkStore | None, tick) -> tuple[dict, int]:
+    """Every chunk's result by index, and how many were stored: those loaded, the others computed (and stored
+    the moment each finishes)."""
+    parts, todo = {}, []
+    for job in jobs:
+        got = store.load(job["chunk"], job["n"]) if store is not None else None
+        if got is None:
+            todo.append(job)
+        else:
+            parts[job["chunk"]] = got
+            tick.advance(job["n"])
+    for job, res, exc in executor.map_unordered(chunk_job, todo):
+        if exc is not None:
+            raise RuntimeError(f"sample chunk {job['chunk']}: {type(exc).__name__}: {exc}") from exc
+        if store is not None:
+            store.save(res, job["n"])
+        parts[res["chunk"]] = res
+        tick.advance(job["n"])
+    return parts, len(jobs) - len(todo)
+
+
 def run_montecarlo(study: MonteCarloStudy, executor: Executor, samples: int | None = None, seed: int | None = None,
-                   progress: bool = False) -> MonteCarloResult:
-    """Every sample of the study (``samples``, ``seed`` default to the study's)."""
+                   progress: bool = False, out=None) -> MonteCarloResult:
+    """Every sample of the study (``samples``, ``seed`` default to the study's).  ``out``: the run's folder, where
+    every finished chunk is kept (:mod:`.chunks`) and from which a killed run's chunks are reused."""
     n = study.samples if samples is None else samples
     seed = study.seed if seed is None else seed
     t0 = time.perf_counter()
@@ -99,13 +123,11 @@ def run_montecarlo(study: MonteCarloStudy, executor: Executor, samples: int | No
     sizes = [min(study.chunk, n - s) for s in range(0, n, study.chunk)]
     jobs = [{"key": f"mc-{seed}-{study.chunk}-{i}", "tables": handle, "variables": prep["variables"], "seed": seed,
              "chunk": i, "n": m} for i, m in enumerate(sizes)]
-    parts = {}
+    store = ChunkStore(out, fingerprint(tables), prep["variables"], seed, study.chunk) if out is not None else None
+    if store is not None:
+        store.clean()
     with Ticker(n, "samples", enabled=progress) as tick:
-        for job, res, exc in executor.map_unordered(chunk_job, jobs):
-            if exc is not None:
-                raise RuntimeError(f"sample chunk {job['chunk']}: {type(exc).__name__}: {exc}") from exc
-            parts[res["chunk"]] = res
-            tick.advance(job["n"])
+        parts, reused = _sample_chunks(jobs, executor, store, tick)
     ordered = [parts[i] for i in range(len(sizes))]
     outputs = {k: np.concatenate([p["outputs"][k] for p in ordered]) for k in ordered[0]["outputs"]}
     inputs = np.concatenate([p["inputs"] for p in ordered])
@@ -118,4 +140,4 @@ def run_montecarlo(study: MonteCarloStudy, executor: Executor, samples: int | No
                              "tables_s": t3 - t2, "samples_s": t4 - t3, "total_s": t4 - t0},
                             {"window_s": tables.meta["window_s"], "time_samples": tables.meta["n_samples_time"],
                              "n_units": len(prep["units"]), "loads_N": prep["loads"], "executor": executor.describe(),
-                             "chunk": study.chunk, "meshes": layout["meshes"]})
+                             "chunk": study.chunk, "meshes": layout["meshes"], "chunks_reused": reused}, store)

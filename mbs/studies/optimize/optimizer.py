@@ -6,7 +6,9 @@ store (:class:`mbs.studies.sweep.ResultStore`, keyed by a hash of the design's r
 evaluator and the film loads) and only the missing ones are computed, through the executor of
 ``gearbox sweep``.  The algorithm is seeded and the scores are pure functions of the records, so a
 killed run started again replays the same generations from the store -- nothing lost, nothing
-recomputed -- and goes on where it stopped.
+recomputed -- and goes on where it stopped.  Each design is claimed before it is computed (the claims of
+:class:`~mbs.studies.sweep.store.ResultStore`), so two runs on one store compute each design once: a
+design the other run has claimed is waited for and its record shared (a claim of a dead run is taken over).
 """
 from __future__ import annotations
 
@@ -14,6 +16,7 @@ import copy
 import hashlib
 import json
 import math
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -27,6 +30,7 @@ from ...model.config import from_dict
 from ..sweep.cases import resolved_config
 from ..sweep.spec import set_path
 
+POLL_S = 0.5          # s between looks at the designs another run on the store is computing
 BIG = 1e30            # objective of a design without a steady state (pymoo needs finite numbers)
 SIGNIFICANT = 3       # stiffness and damping taken to 3 significant digits (an isolator catalogue's resolution)
 
@@ -103,20 +107,51 @@ class Evaluations:
                 todo.append(j)
         if tick is not None:
             tick.advance(len(jobs) - len(todo))
-        if todo:
-            if self.executor is None:
-                raise RuntimeError("designs to compute but no executor")
-            for job, res, exc in self.executor.map_unordered(evaluate_design, todo):
+        while todo:         # claimed here: computed; claimed by another live run on the store: waited for
+            mine, todo = self._claim(todo, tick)
+            self._compute(mine, tick)
+            if todo:
+                time.sleep(POLL_S)
+        return [self.score(self.records[j["key"]]) for j in jobs]
+
+    def _claim(self, todo: list[dict], tick) -> tuple[list[dict], list[dict]]:
+        """(jobs claimed for this process, jobs another live process computes); the records that have appeared
+        meanwhile are kept as reused."""
+        mine, theirs = [], []
+        for j in todo:
+            why = self.store.claim(j["key"])
+            if why is None:
+                mine.append(j)
+            elif why == "done" and (rec := self.store.read(j["key"])) is not None:
+                self._keep(rec, reused=True)
+                if tick is not None:
+                    tick.advance()
+            else:
+                theirs.append(j)
+        return mine, theirs
+
+    def _compute(self, jobs: list[dict], tick) -> None:
+        if not jobs:
+            return
+        if self.executor is None:
+            raise RuntimeError("designs to compute but no executor")
+        left = {j["key"] for j in jobs}
+        try:
+            for job, res, exc in self.executor.map_unordered(evaluate_design, jobs):
                 if exc is not None:
                     from ..sweep.worker import failure_record
                     rec = {**failure_record(job, exc), "evaluator": EVALUATOR}
                 else:
                     rec = res[0]
                 self.store.write(rec)
+                self.store.release(rec["key"])
+                left.discard(rec["key"])
                 self._keep(rec, reused=False)
                 if tick is not None:
                     tick.advance()
-        return [self.score(self.records[j["key"]]) for j in jobs]
+        finally:
+            for key in left:        # interrupted: give the unfinished designs back
+                self.store.release(key)
 
     def _keep(self, rec: dict, reused: bool):
         if rec["key"] not in self.records:
