@@ -21,7 +21,7 @@ from functools import lru_cache
 import pint
 
 __all__ = ["ConfigError", "InputWarning", "PlausibilityWarning", "SI_UNITS", "finite_positive", "read_number",
-           "to_si"]
+           "to_si", "without_grouping"]
 
 
 class ConfigError(ValueError):
@@ -87,7 +87,7 @@ def to_si(value, kind: str, field: str) -> float:
     if isinstance(value, (int, float)):
         x = float(value)
     elif isinstance(value, str):
-        text = _without_grouping(value, field)
+        text = without_grouping(value, field)
         # a bare number in text (e.g. from the command line) is SI, like a number
         x = float(text) if _is_number(text.strip()) else _parse(text, kind, field)
     else:
@@ -147,7 +147,7 @@ _LEADING = re.compile(r"^(?P<sign>\s*[+-]?)(?P<num>[0-9][0-9,]*(?:\.[0-9]*)?(?:[
 _GROUPED = re.compile(r"^[0-9]{1,3}(?:,[0-9]{3}){2,}(?:\.[0-9]*)?(?:[eE][+-]?[0-9]+)?$")
 
 
-def _without_grouping(text: str, field: str) -> str:
+def without_grouping(text: str, field: str) -> str:
     """``text`` with the commas of an unambiguous thousands grouping removed (said with an :class:`InputWarning`);
     any other comma in a number is a :class:`ConfigError` showing both readings."""
     if not re.search(r"[0-9],[0-9]", text):
@@ -184,7 +184,7 @@ def read_number(text, field: str, allowed: str = "a finite number") -> float:
     if isinstance(text, (int, float)):
         x = float(text)
     else:
-        s = _without_grouping(str(text), field).strip()
+        s = without_grouping(str(text), field).strip()
         try:
             x = float(s.replace("_", "#"))      # no digit separators other than the grouping commas
         except ValueError:

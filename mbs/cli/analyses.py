@@ -24,7 +24,7 @@ def run(config: Optional[Path] = CONFIG, out: Path = OUT,
         figures: bool = typer.Option(True, help="write PNG figures")):
     """Steady-state dynamic response: bearing forces, mesh forces, LSC, spectra -> results.nc, summary.json, PNGs."""
     from .. import api
-    from .budget import check_disk, check_memory
+    from .budget import RUN_FIGURES, check_disk, check_memory
     from .parse import parse_choice
     from gearbox_base.progress import status
     with _guard():
@@ -32,7 +32,7 @@ def run(config: Optional[Path] = CONFIG, out: Path = OUT,
         parse_choice(solver, "--solver", api.SOLVERS)
         cfg = load(config)
         check_memory(cfg, solver, 43, settle_auto=True)     # the train's DOFs: a lower bound before the build
-        check_disk(out, cfg)
+        check_disk(out, cfg, figures=RUN_FIGURES if figures else 0)
         with status("building the coupled system"):
             system = api.build_system(cfg)
         check_memory(cfg, solver, system.n, settle_auto=True)

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gearbox_base.units import ConfigError, PlausibilityWarning, read_number, to_si
+from gearbox_base.units import ConfigError, PlausibilityWarning, read_number, to_si, without_grouping
 
 MAX_VALUES = 1000
 _BARE = re.compile(r"^[+-]?(?:[0-9][0-9,_]*\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?$|^[+-]?(?:nan|inf|infinity)$", re.I)
@@ -62,7 +62,7 @@ ISOLATOR_COUNTS = Spec("--counts", None, "", 1.0, 3, 18, integer=True)
 
 def _number(item: str, spec: Spec, form: str = "") -> float:
     """One value in display units (a bare number) or converted from its unit string."""
-    item = item.strip()
+    item = without_grouping(item.strip(), spec.option)     # a comma in a number: refused with both readings
     if _BARE.match(item):          # the one strict reader of numbers: comma rule, no NaN or infinity
         return read_number(item, spec.option, f"a finite number{' in ' + spec.unit if spec.unit else ''}")
     if spec.kind is None or not any(ch.isdigit() for ch in item):     # 'a' would be read as a year

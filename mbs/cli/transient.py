@@ -55,13 +55,14 @@ def _options(cfg, periods, settle, initial, contact_loss, runup):
                                runup_time=runup)
 
 
-def _preflight(cfg, out, opts, solvers):
-    """Memory and disk of the window before anything is built (the train's DOFs as the lower bound)."""
+def _preflight(cfg, out, opts, solvers, figures: int):
+    """Memory and disk of the window before anything is built (the train's DOFs as the lower bound); ``figures``:
+    the PNGs the command writes."""
     from .budget import check_disk, check_memory
     for s in solvers:
         check_memory(cfg, s, 43, n_periods=opts.n_periods, window_field="--periods / [solver] n_mesh_periods",
                      settle_auto=opts.settle == "auto")
-    check_disk(out, cfg, opts.n_periods)
+    check_disk(out, cfg, opts.n_periods, figures=figures)
 
 
 def _check_window(cfg, system, opts, solvers):
@@ -95,7 +96,7 @@ def transient(config: Optional[Path] = CONFIG, out: Path = OUT, periods: Optiona
         check_out(out)
         cfg = load(config)
         opts = _options(cfg, periods, settle, initial, contact_loss, runup)
-        _preflight(cfg, out, opts, ("transient",))
+        _preflight(cfg, out, opts, ("transient",), 5 if figures else 0)
         with status("building the coupled system"):
             system = _build(api, cfg)
         _check_window(cfg, system, opts, ("transient",))
@@ -134,7 +135,7 @@ def compare(config: Optional[Path] = CONFIG, out: Path = OUT, periods: Optional[
         refs = AGAINST[against]
         cfg = load(config)
         opts = _options(cfg, periods, settle, initial, False, 0.0)
-        _preflight(cfg, out, opts, ("transient",) + refs)
+        _preflight(cfg, out, opts, ("transient",) + refs, 6 if figures else 0)
         with status("building the coupled system"):
             system = _build(api, cfg)
         _check_window(cfg, system, opts, ("transient",) + refs)

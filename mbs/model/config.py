@@ -18,6 +18,7 @@ rule whose parameters live in the sections (:mod:`mbs.model.sections`), and any 
 from __future__ import annotations
 
 import math
+import os
 import tomllib
 from dataclasses import dataclass, field, replace
 from importlib import resources
@@ -215,7 +216,7 @@ def anchor_path(value, base_dir: Path):
     """A relative path string ``value`` made absolute against ``base_dir`` (the folder of the file that names it,
     not the current directory); anything else unchanged."""
     if isinstance(value, str) and value.strip() and not Path(value).expanduser().is_absolute():
-        return str((Path(base_dir) / value).absolute())
+        return os.path.abspath(Path(base_dir) / value)
     return value
 
 

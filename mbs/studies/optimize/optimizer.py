@@ -88,6 +88,8 @@ class Evaluations:
     reused: int = 0
     records: dict = field(default_factory=dict)      # key -> record
     order: list = field(default_factory=list)        # keys in first-seen order
+    _mine: set = field(default_factory=set)          # designs claimed by this process, not written yet
+    _listed: set = field(default_factory=set)        # keys in order
 
     def job(self, values: dict) -> dict:
         cfg = design_config(self.study, values)
@@ -108,34 +110,36 @@ class Evaluations:
         if tick is not None:
             tick.advance(len(jobs) - len(todo))
         while todo:         # claimed here: computed; claimed by another live run on the store: waited for
-            mine, todo = self._claim(todo, tick)
-            self._compute(mine, tick)
+            theirs: list = []
+            self._compute(self._claimed(todo, theirs, tick), tick)
+            todo = theirs
             if todo:
                 time.sleep(POLL_S)
+        for j in jobs:      # first-seen order is proposal order, whoever computed a design and when
+            if j["key"] not in self._listed:
+                self._listed.add(j["key"])
+                self.order.append(j["key"])
         return [self.score(self.records[j["key"]]) for j in jobs]
 
-    def _claim(self, todo: list[dict], tick) -> tuple[list[dict], list[dict]]:
-        """(jobs claimed for this process, jobs another live process computes); the records that have appeared
+    def _claimed(self, todo: list[dict], theirs: list, tick):
+        """The jobs of ``todo`` this process claims, each claimed as the executor takes it (so two runs share a
+        generation); those another live process has claimed go to ``theirs``, records that have appeared
         meanwhile are kept as reused."""
-        mine, theirs = [], []
         for j in todo:
             why = self.store.claim(j["key"])
             if why is None:
-                mine.append(j)
+                self._mine.add(j["key"])
+                yield j
             elif why == "done" and (rec := self.store.read(j["key"])) is not None:
                 self._keep(rec, reused=True)
                 if tick is not None:
                     tick.advance()
             else:
                 theirs.append(j)
-        return mine, theirs
 
-    def _compute(self, jobs: list[dict], tick) -> None:
-        if not jobs:
-            return
+    def _compute(self, jobs, tick) -> None:
         if self.executor is None:
             raise RuntimeError("designs to compute but no executor")
-        left = {j["key"] for j in jobs}
         try:
             for job, res, exc in self.executor.map_unordered(evaluate_design, jobs):
                 if exc is not None:
@@ -145,18 +149,18 @@ class Evaluations:
                     rec = res[0]
                 self.store.write(rec)
                 self.store.release(rec["key"])
-                left.discard(rec["key"])
+                self._mine.discard(rec["key"])
                 self._keep(rec, reused=False)
                 if tick is not None:
                     tick.advance()
         finally:
-            for key in left:        # interrupted: give the unfinished designs back
+            for key in self._mine:  # interrupted: give the unfinished designs back
                 self.store.release(key)
+            self._mine.clear()
 
     def _keep(self, rec: dict, reused: bool):
         if rec["key"] not in self.records:
             self.records[rec["key"]] = rec
-            self.order.append(rec["key"])
             self.reused += reused
             self.computed += not reused
 

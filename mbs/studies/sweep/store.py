@@ -45,6 +45,9 @@ def jsonable(x):
     return x
 
 
+_DONE = b'\n "status": "done"'
+
+
 def _read_claim(p: Path) -> dict | None:
     try:
         return json.loads(p.read_text())
@@ -178,6 +181,9 @@ class ResultStore:
         if manifest is None:
             return out
         for c in manifest["cases"]:
+            if self._done(c["key"]):
+                out["done"].append(c)
+                continue
             rec = self.read(c["key"])
             if rec is None:
                 out["pending"].append(c)
@@ -186,6 +192,14 @@ class ResultStore:
             else:
                 out["failed"].append({**c, "error": rec.get("error", {})})
         return out
+
+    def _done(self, key: str) -> bool:
+        """Whether the record of ``key`` says done, without parsing it (a record is written with one space of
+        indent, so its own status is the one line ``\n "status": "done"``; anything else is parsed)."""
+        try:
+            return _DONE in self.case_path(key).read_bytes()
+        except OSError:
+            return False
 
     # -- combined view --------------------------------------------------------------------
     def combined(self, manifest: dict | None = None):
