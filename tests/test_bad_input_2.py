@@ -334,18 +334,37 @@ def test_case_file_shapes_are_refused_before_loading(inputs):
     assert int(peak_mb) < 300, f"the loader took {peak_mb} MB"
 
 
-@pytest.mark.parametrize("free_mb, shown", [(20, "20.0 MB free"), (2, "2.0 MB free")])
-def test_small_disk_is_refused_before_any_work(tmp_path, monkeypatch, free_mb, shown):
-    """gearbox run's outputs (results.nc 20.5 MB, 5 figures, the summary: 21.3 MB written, estimated 22.1 MB) do not
-    fit on a 20 MB disk: one line before the build, in MB (a 2 MB disk read '0.0 GB')."""
+def _small_disk(monkeypatch, free_mb: float):
     import shutil
     real = shutil.disk_usage
 
     def small(path):
         u = real(path)
-        return type(u)(u.total, u.total - free_mb * 1e6, int(free_mb * 1e6))
+        return type(u)(u.total, u.total - int(free_mb * 1e6), int(free_mb * 1e6))
 
     monkeypatch.setattr(shutil, "disk_usage", small)
+
+
+@pytest.mark.parametrize("argv, free_mb, token", [
+    (["sweep", "{in}/sweep_ok.toml", "--serial"], 1, "the store of 2 cases, sweep.nc, summary.json and the figures"),
+    (["montecarlo", "{in}/mc.toml", "--serial"], 1, "samples.nc and the chunks kept for a resume (100 samples)"),
+    (["optimize", "{in}/opt.toml", "--serial"], 20, "the store of up to 4 designs, 3 design report(s)"),
+], ids=["sweep", "montecarlo", "optimize"])
+def test_small_disk_is_refused_for_the_studies(tmp_path, inputs, monkeypatch, argv, free_mb, token):
+    _small_disk(monkeypatch, free_mb)
+    monkeypatch.setenv("GEARBOX_MEMORY_LIMIT_GB", "4")
+    out = tmp_path / "out"
+    r = CliRunner().invoke(app, [a.replace("{in}", str(inputs)) for a in argv] + ["--out", str(out)])
+    lines = r.stderr.strip().splitlines()
+    assert r.exit_code == 2 and len(lines) == 1 and lines[0].startswith("error: --out: ") and token in lines[0], r.output
+    assert f"{free_mb:.1f} MB free" in lines[0] and not out.exists()
+
+
+@pytest.mark.parametrize("free_mb, shown", [(20, "20.0 MB free"), (2, "2.0 MB free")])
+def test_small_disk_is_refused_before_any_work(tmp_path, monkeypatch, free_mb, shown):
+    """gearbox run's outputs (results.nc 20.5 MB, 5 figures, the summary: 21.3 MB written, estimated 22.1 MB) do not
+    fit on a 20 MB disk: one line before the build, in MB (a 2 MB disk read '0.0 GB')."""
+    _small_disk(monkeypatch, free_mb)
     monkeypatch.setenv("GEARBOX_MEMORY_LIMIT_GB", "4")
     cfg = tmp_path / "rigid.toml"
     cfg.write_text(RIGID)

@@ -175,3 +175,17 @@ def check_montecarlo(out, cfg, n_samples: int, n_units: int, n_inputs: int, figu
     disk = 2 * 8.0 * values * n_samples + (8 * FIGURE_B if figures else 0) + SUMMARY_B
     check_free(out, disk, f"samples.nc and the chunks kept for a resume ({n_samples} samples)" +
                (" and the figures" if figures else ""), "give --out elsewhere or draw fewer samples")
+
+
+def check_optimize_disk(out, st) -> None:
+    """Refuse an optimisation whose store (a record per proposed design and per reference design, counted from the
+    population, the generations and the reference sweeps' closed-form sizes), its ``report`` design folders (a
+    ``gearbox run`` each) and its figures would not fit on the file system of ``out``."""
+    from ..studies.sweep import load_spec
+    from ..studies.sweep.cases import count_cases
+    designs = st.population * st.generations + sum(count_cases(load_spec(r)) for r in st.references)
+    cfg = st.config()
+    need = designs * CASE_RECORD_B + st.report * (results_bytes(samples(cfg)) + RUN_FIGURES * FIGURE_B + SUMMARY_B) \
+        + 2 * FIGURE_B + 2 * SUMMARY_B
+    check_free(out, need, f"the store of up to {designs} designs, {st.report} design report(s) (a gearbox run each) "
+               "and the figures", "give --out elsewhere")

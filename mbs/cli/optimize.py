@@ -46,6 +46,7 @@ def optimize(study: Path = typer.Argument(..., help="isolator-design study TOML 
     from ..studies.optimize.study import load_study
     from ..studies.sweep.executors import check_options, make_executor
     from ..studies.sweep.store import ResultStore
+    from .budget import check_optimize_disk
     from .io import check_out
     from gearbox_base.locks import exclusive_run
     with _guard():
@@ -53,6 +54,7 @@ def optimize(study: Path = typer.Argument(..., help="isolator-design study TOML 
         out = check_out(out)
         st = load_study(study)
         check_options(serial=serial, scheduler=scheduler, n_workers=workers)
+        check_optimize_disk(out, st)
         store = ResultStore(out)
         store.remove_stale()
         others = store.claimed_by_others()
