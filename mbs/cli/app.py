@@ -36,10 +36,10 @@ def check_environment() -> None:
     from gearbox_base.progress import interval_s
     from gearbox_base.units import ConfigError
     from reduced_case.environment import check_environment as reduction_environment
-    from .budget import available_bytes
+    from gearbox_base.env import memory_limit_bytes
     try:
         interval_s()
-        available_bytes()
+        memory_limit_bytes()
         reduction_environment()
     except ConfigError as e:
         fail(str(e).splitlines()[0])

@@ -44,7 +44,6 @@ samples whatever the executor and the number of samples.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -53,7 +52,7 @@ import numpy as np
 from gearbox_base.files import parse_toml, read_text_file
 
 from ...model.options import integer_at_least, known_tables, seed_value, settings_table
-from gearbox_base.units import ConfigError, to_si
+from gearbox_base.units import ConfigError, read_number, to_si, without_grouping
 from ...model.config import from_dict, member_names
 from ..sweep.spec import _base_table
 
@@ -141,15 +140,8 @@ def loads_study(text: str, base_dir=".") -> MonteCarloStudy:
 
 def _length(value, where: str) -> tuple[float, bool]:
     if isinstance(value, str) and value.strip().endswith("tol"):
-        num = value.strip()[:-3].strip()
-        try:
-            x = float(num)
-        except ValueError:
-            raise ConfigError(f"{where}: cannot read {value!r}; write a length ('3 um') or a tolerance multiple "
-                              f"('0.5 tol')") from None
-        if not math.isfinite(x):
-            raise ConfigError(f"{where}: must be finite, got {value!r}")
-        return x, True
+        num = without_grouping(value, where).strip()[:-3].strip()
+        return read_number(num, where, "a finite multiple of the tolerance, e.g. '0.5 tol'"), True
     return to_si(value, "length", where), False
 
 
