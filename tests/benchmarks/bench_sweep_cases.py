@@ -10,10 +10,11 @@ A product grid of two isolator fields, ``--n`` × ``--n`` cases (default 100 × 
 2. ``gearbox sweep SWEEP --status --out DIR`` as a command (a fresh interpreter: imports included), on an empty
    store and, with ``--records``, on a store where every case has a record of the size a real one has (25 kB).
 
-Measured here (2 cores shared with two other jobs, 2026-12-22): 1e4 cases generated in 0.45-0.5 s (baseline
-9.1 ms a case, ~91 s); ``--status`` on 1e4 cases 2.2 s wall with an empty store, of which 1.6 s are the
-interpreter and imports, 0.4 s reading the sweep file, 0.5 s the cases (was 92-98 s); with a record per case
-2.9 s.  Issue 24 asks for <= 2 s for the case generation and the status itself.
+Measured here (2 cores shared with two other engineers' jobs, load 1.5-3, 2026-12-22): 1e4 cases generated
+in 0.52 s (median of 5; 0.67 s at load 2.9), baseline 6.3-9.4 ms a case (63-94 s for 1e4; issue 24 measured
+92-98 s for --status); ``gearbox sweep --status`` on 1e4 cases 2.2-2.3 s wall with an empty store and 2.15 s
+with a 25 kB record per case (a done record's status read without parsing it), of which 1.1-1.5 s are the
+interpreter and its imports (``import mbs.cli`` alone) and ~0.4 s reading the sweep file.
 """
 from __future__ import annotations
 
