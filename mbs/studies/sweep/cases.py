@@ -209,6 +209,7 @@ class _Resolver:
 
 def generate_cases(spec: SweepSpec) -> list[Case]:
     """Every case of the sweep, resolved and validated (one-line ConfigError on the first bad one)."""
+    count_cases(spec)                   # a runaway is refused before anything is resolved
     out, seen = [], {}
     resolver = _Resolver(spec.base)
     for i, (point, pos) in enumerate(_points(spec)):
