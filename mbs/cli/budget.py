@@ -10,16 +10,21 @@ slopes rounded up):
 * transient: 350 MB + 40 B per DOF and sample (q, q̇ and Exudyn's histories: 1.5 kB/sample measured
   at 43 DOFs, 13.7 kB at 425) over the recorded window and one settling chunk (≤ 1 s) + 1.2 kB per sample.
 
-``results.nc`` holds (3·bearings + meshes + 2) doubles per sample (20.4 MB for the default window).
-The limit is the memory available now (``MemAvailable``), or ``GEARBOX_MEMORY_LIMIT_GB``.
+The disk a command writes, measured on the default window (51,200 samples): ``results.nc`` 20.46 MB (69 kB
+fixed + 398 B per sample, from 1.34 MB at 3,200 samples), a figure 67-187 kB, ``summary.json`` 21 kB; a sweep
+case record (``cases/<key>.json``) 25 kB.  The estimates round these up (:data:`DISK_PER_SAMPLE_B`,
+:data:`FIGURE_B` ...) and are checked against the free space of ``--out``'s file system before any work,
+with the figures in MB where GB would read 0.0.
+
+The memory limit is the memory available now (``MemAvailable``), or ``GEARBOX_MEMORY_LIMIT_GB``.
 """
 from __future__ import annotations
 
-import os
 import shutil
 from pathlib import Path
 
 from ..model.kinematics import compound_kinematics
+from gearbox_base.env import memory_limit_bytes, size_text
 from gearbox_base.units import ConfigError
 
 BASE_B = 350e6
@@ -27,27 +32,16 @@ PHASOR_CAP_B = 1024 * 2 ** 20
 LINES = 400                 # phasor lines assumed before the solve (measured 181 rigid, 387 reduced)
 PER_SAMPLE_B = 1.2e3
 PER_DOF_SAMPLE_B = 40.0
-DISK_PER_SAMPLE_B = 8 * (3 * 10 + 16 + 2)     # 10 bearings, 16 meshes
+DISK_PER_SAMPLE_B = 410.0  # results.nc per time sample (398 B measured)
+RESULTS_FIXED_B = 100e3    # results.nc without its histories (69 kB measured)
+FIGURE_B = 200e3           # one PNG (67-187 kB measured)
+SUMMARY_B = 50e3           # summary.json (21 kB measured)
+CASE_RECORD_B = 40e3       # one sweep or design record, cases/<key>.json (25 kB measured)
+RUN_FIGURES = 5            # figures of gearbox run / transient
 
 
 def available_bytes() -> float:
-    env = os.environ.get("GEARBOX_MEMORY_LIMIT_GB")
-    if env:
-        try:
-            return float(env) * 1e9
-        except ValueError:
-            raise ConfigError(f"GEARBOX_MEMORY_LIMIT_GB: {env!r} is not a number of GB") from None
-    try:
-        with open("/proc/meminfo") as f:
-            for line in f:
-                if line.startswith("MemAvailable:"):
-                    return float(line.split()[1]) * 1024
-    except OSError:
-        pass
-    try:
-        return float(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
-    except (ValueError, OSError, AttributeError):
-        return float("inf")
+    return memory_limit_bytes()
 
 
 def samples(cfg, n_periods: int | None = None) -> int:
@@ -63,7 +57,7 @@ def estimate_bytes(solver: str, n_samples: int, n_dof: int, settle_samples: int 
 
 
 def _gb(b: float) -> str:
-    return f"{b / 1e9:.1f} GB"
+    return size_text(b)
 
 
 def check_memory(cfg, solver: str, n_dof: int, n_periods: int | None = None, window_field: str | None = None,
@@ -98,9 +92,13 @@ def _periods_that_fit(solver, n_dof, settle, limit, spp) -> int:
     return lo
 
 
-def check_disk(out, cfg, n_periods: int | None = None, files: int = 1) -> None:
-    """Refuse when ``results.nc`` (``files`` of them) would not fit on the file system of ``out``."""
-    need = files * samples(cfg, n_periods) * DISK_PER_SAMPLE_B
+def results_bytes(n_samples: int) -> float:
+    """Size of one ``results.nc`` of ``n_samples`` time samples [B]."""
+    return RESULTS_FIXED_B + n_samples * DISK_PER_SAMPLE_B
+
+
+def check_free(out, need: float, what: str, hint: str = "shorten the window or give --out elsewhere") -> None:
+    """Refuse when ``need`` bytes (``what`` they are) would not fit on the file system of ``out``."""
     p = Path(out).absolute()
     while not p.exists() and p != p.parent:
         p = p.parent
@@ -109,22 +107,85 @@ def check_disk(out, cfg, n_periods: int | None = None, files: int = 1) -> None:
     except OSError:
         return
     if need > free:
-        raise ConfigError(f"--out: results.nc would take ~{_gb(need)}, the file system of {str(p)!r} has {_gb(free)} free; "
-                          "shorten the window or give --out elsewhere")
+        raise ConfigError(f"--out: {what} would take ~{_gb(need)}, the file system of {str(p)!r} has {_gb(free)} "
+                          f"free; {hint}")
+
+
+def check_disk(out, cfg, n_periods: int | None = None, files: int = 1, figures: int = RUN_FIGURES) -> None:
+    """Refuse when the outputs of a run -- ``files`` results.nc, ``figures`` PNGs, the summary -- would not fit
+    on the file system of ``out``."""
+    need = files * results_bytes(samples(cfg, n_periods)) + figures * FIGURE_B + SUMMARY_B
+    what = f"results.nc{f' ({files} of them)' if files > 1 else ''}" + (f", {figures} figures" if figures else "") + \
+        " and summary.json"
+    check_free(out, need, what)
+
+
+def check_sweep_disk(out, cases, save_results: bool, figures: bool) -> None:
+    """Refuse a sweep whose store (a record per case, its results.nc with ``save_results``), sweep.nc, summary
+    and figures would not fit on the file system of ``out`` (the cases already in the store count too: a
+    conservative bound)."""
+    per = CASE_RECORD_B + (results_bytes(max(c.config["solver"]["n_mesh_periods"] * c.config["solver"]
+                                             ["samples_per_period"] for c in cases)) if save_results and cases else 0)
+    need = len(cases) * (per + 2e3) + SUMMARY_B + (6 * FIGURE_B if figures else 0)
+    check_free(out, need, f"the store of {len(cases)} cases{' with their results.nc' if save_results else ''}, "
+               "sweep.nc, summary.json" + (" and the figures" if figures else ""),
+               "give --out elsewhere or sweep fewer cases")
 
 
 REDUCE_PER_NODE_B = 15e3    # gearbox reduce, peak: 12.1 GB measured at 853k nodes (Tet10, 2 shells)
 
 
-def check_reduction_memory(n_nodes: int) -> float:
+def check_reduction_memory(n_nodes: int, mesh_size: float | None = None) -> float:
     """Refuse a reduction whose peak (measured rate per node) cannot fit, even with the factor out of core
-    (which ``REDUCED_CASE_OUT_OF_CORE=auto`` does by itself, roughly halving the peak)."""
+    (which ``REDUCED_CASE_OUT_OF_CORE=auto`` does by itself, roughly halving the peak).  ``mesh_size`` [m]: the
+    nodes are estimated before meshing at that size (a lower bound), and the message says so."""
     need = BASE_B + REDUCE_PER_NODE_B * n_nodes
     limit = available_bytes()
-    ooc = os.environ.get("REDUCED_CASE_OUT_OF_CORE", "auto") != "never"
+    from reduced_case.linalg.environment import choice
+    ooc = choice("REDUCED_CASE_OUT_OF_CORE") != "never"
     if (0.5 * need if ooc else need) > limit:
         fit = int((limit / (0.5 if ooc else 1.0) - BASE_B) / REDUCE_PER_NODE_B)
-        raise ConfigError(f"mesh: {n_nodes} nodes need ~{_gb(need)} to reduce ({_gb(REDUCE_PER_NODE_B * 853e3)} "
+        what = (f"mesh_size (--mesh-size): {mesh_size:g} m gives at least ~{n_nodes:.3g} nodes (estimated from the "
+                "solid volume, before meshing), which" if mesh_size else f"mesh: {n_nodes} nodes")
+        raise ConfigError(f"{what} need ~{_gb(need)} to reduce ({_gb(REDUCE_PER_NODE_B * 853e3)} "
                           f"measured at 0.85 M nodes{', about half with the factor out of core' if ooc else ''}); the "
                           f"limit is {_gb(limit)} (available memory): use a coarser --mesh-size (~{fit} nodes fit)")
     return need
+
+
+def check_montecarlo(out, cfg, n_samples: int, n_units: int, n_inputs: int, figures: bool) -> None:
+    """Refuse a Monte-Carlo run whose memory or disk would not fit, before any unit response.
+
+    Per sample it keeps ``n_inputs`` inputs and 5P + 11 outputs (P planets: per-planet LSC of both mesh kinds,
+    B of two stages, peak and both RMS of the P + 2 journals and planets and the foundation), as doubles: three
+    copies at the peak (chunks, the concatenation, the dataset and its statistics); on disk samples.nc and the
+    chunks kept for a resume.  Independently of the samples, the histories of the 1 + ``n_units`` unit
+    responses, twice (the histories and the tables made of them)."""
+    planets = cfg.differential.n_planets + cfg.encased.n_planets
+    values = n_inputs + 5 * planets + 11
+    T = samples(cfg)
+    tables = 2 * 8.0 * (1 + n_units) * T * (2 * planets + 2 * (planets + 3))
+    need = BASE_B + tables + 3 * 8.0 * values * n_samples
+    limit = available_bytes()
+    if need > limit:
+        fit = max(0, int((limit - BASE_B - tables) / (3 * 8.0 * values)))
+        raise ConfigError(f"--samples / montecarlo.samples: {n_samples} samples × {values} values each and "
+                          f"{1 + n_units} unit responses of {T} time samples need ~{_gb(need)}; the limit is "
+                          f"{_gb(limit)} (available memory): at most ~{fit} samples fit")
+    disk = 2 * 8.0 * values * n_samples + (8 * FIGURE_B if figures else 0) + SUMMARY_B
+    check_free(out, disk, f"samples.nc and the chunks kept for a resume ({n_samples} samples)" +
+               (" and the figures" if figures else ""), "give --out elsewhere or draw fewer samples")
+
+
+def check_optimize_disk(out, st) -> None:
+    """Refuse an optimisation whose store (a record per proposed design and per reference design, counted from the
+    population, the generations and the reference sweeps' closed-form sizes), its ``report`` design folders (a
+    ``gearbox run`` each) and its figures would not fit on the file system of ``out``."""
+    from ..studies.sweep import load_spec
+    from ..studies.sweep.cases import count_cases
+    designs = st.population * st.generations + sum(count_cases(load_spec(r)) for r in st.references)
+    cfg = st.config()
+    need = designs * CASE_RECORD_B + st.report * (results_bytes(samples(cfg)) + RUN_FIGURES * FIGURE_B + SUMMARY_B) \
+        + 2 * FIGURE_B + 2 * SUMMARY_B
+    check_free(out, need, f"the store of up to {designs} designs, {st.report} design report(s) (a gearbox run each) "
+               "and the figures", "give --out elsewhere")

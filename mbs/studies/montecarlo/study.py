@@ -44,7 +44,6 @@ samples whatever the executor and the number of samples.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -52,8 +51,8 @@ import numpy as np
 
 from gearbox_base.files import parse_toml, read_text_file
 
-from ...model.options import integer_at_least, known_tables, settings_table
-from gearbox_base.units import ConfigError, to_si
+from ...model.options import integer_at_least, known_tables, seed_value, settings_table
+from gearbox_base.units import ConfigError, read_number, to_si, without_grouping
 from ...model.config import from_dict, member_names
 from ..sweep.spec import _base_table
 
@@ -141,15 +140,8 @@ def loads_study(text: str, base_dir=".") -> MonteCarloStudy:
 
 def _length(value, where: str) -> tuple[float, bool]:
     if isinstance(value, str) and value.strip().endswith("tol"):
-        num = value.strip()[:-3].strip()
-        try:
-            x = float(num)
-        except ValueError:
-            raise ConfigError(f"{where}: cannot read {value!r}; write a length ('3 um') or a tolerance multiple "
-                              f"('0.5 tol')") from None
-        if not math.isfinite(x):
-            raise ConfigError(f"{where}: must be finite, got {value!r}")
-        return x, True
+        num = without_grouping(value, where).strip()[:-3].strip()
+        return read_number(num, where, "a finite multiple of the tolerance, e.g. '0.5 tol'"), True
     return to_si(value, "length", where), False
 
 
@@ -211,9 +203,7 @@ def study_from_dict(table: dict, base_dir=".", source_text: str = "") -> MonteCa
     known_tables(table, _TABLES, "a Monte-Carlo study")
     mc = settings_table(table.get("montecarlo", {}), "montecarlo", _KEYS)
     samples = integer_at_least(mc.get("samples", 10000), "montecarlo.samples")
-    seed = mc.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ConfigError(f"montecarlo.seed: expected an integer >= 0, got {seed!r}")
+    seed = seed_value(mc.get("seed", 0), "montecarlo.seed")
     chunk = integer_at_least(mc.get("chunk", 2048), "montecarlo.chunk")
     solver, precision = mc.get("solver", "fourier"), mc.get("precision", "single")
     if solver not in SOLVERS:

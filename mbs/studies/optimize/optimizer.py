@@ -6,7 +6,9 @@ store (:class:`mbs.studies.sweep.ResultStore`, keyed by a hash of the design's r
 evaluator and the film loads) and only the missing ones are computed, through the executor of
 ``gearbox sweep``.  The algorithm is seeded and the scores are pure functions of the records, so a
 killed run started again replays the same generations from the store -- nothing lost, nothing
-recomputed -- and goes on where it stopped.
+recomputed -- and goes on where it stopped.  Each design is claimed before it is computed (the claims of
+:class:`~mbs.studies.sweep.store.ResultStore`), so two runs on one store compute each design once: a
+design the other run has claimed is waited for and its record shared (a claim of a dead run is taken over).
 """
 from __future__ import annotations
 
@@ -14,6 +16,7 @@ import copy
 import hashlib
 import json
 import math
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -27,6 +30,7 @@ from ...model.config import from_dict
 from ..sweep.cases import resolved_config
 from ..sweep.spec import set_path
 
+POLL_S = 0.5          # s between looks at the designs another run on the store is computing
 BIG = 1e30            # objective of a design without a steady state (pymoo needs finite numbers)
 SIGNIFICANT = 3       # stiffness and damping taken to 3 significant digits (an isolator catalogue's resolution)
 
@@ -84,6 +88,8 @@ class Evaluations:
     reused: int = 0
     records: dict = field(default_factory=dict)      # key -> record
     order: list = field(default_factory=list)        # keys in first-seen order
+    _mine: set = field(default_factory=set)          # designs claimed by this process, not written yet
+    _listed: set = field(default_factory=set)        # keys in order
 
     def job(self, values: dict) -> dict:
         cfg = design_config(self.study, values)
@@ -103,25 +109,58 @@ class Evaluations:
                 todo.append(j)
         if tick is not None:
             tick.advance(len(jobs) - len(todo))
-        if todo:
-            if self.executor is None:
-                raise RuntimeError("designs to compute but no executor")
-            for job, res, exc in self.executor.map_unordered(evaluate_design, todo):
+        while todo:         # claimed here: computed; claimed by another live run on the store: waited for
+            theirs: list = []
+            self._compute(self._claimed(todo, theirs, tick), tick)
+            todo = theirs
+            if todo:
+                time.sleep(POLL_S)
+        for j in jobs:      # first-seen order is proposal order, whoever computed a design and when
+            if j["key"] not in self._listed:
+                self._listed.add(j["key"])
+                self.order.append(j["key"])
+        return [self.score(self.records[j["key"]]) for j in jobs]
+
+    def _claimed(self, todo: list[dict], theirs: list, tick):
+        """The jobs of ``todo`` this process claims, each claimed as the executor takes it (so two runs share a
+        generation); those another live process has claimed go to ``theirs``, records that have appeared
+        meanwhile are kept as reused."""
+        for j in todo:
+            why = self.store.claim(j["key"])
+            if why is None:
+                self._mine.add(j["key"])
+                yield j
+            elif why == "done" and (rec := self.store.read(j["key"])) is not None:
+                self._keep(rec, reused=True)
+                if tick is not None:
+                    tick.advance()
+            else:
+                theirs.append(j)
+
+    def _compute(self, jobs, tick) -> None:
+        if self.executor is None:
+            raise RuntimeError("designs to compute but no executor")
+        try:
+            for job, res, exc in self.executor.map_unordered(evaluate_design, jobs):
                 if exc is not None:
                     from ..sweep.worker import failure_record
                     rec = {**failure_record(job, exc), "evaluator": EVALUATOR}
                 else:
                     rec = res[0]
                 self.store.write(rec)
+                self.store.release(rec["key"])
+                self._mine.discard(rec["key"])
                 self._keep(rec, reused=False)
                 if tick is not None:
                     tick.advance()
-        return [self.score(self.records[j["key"]]) for j in jobs]
+        finally:
+            for key in self._mine:  # interrupted: give the unfinished designs back
+                self.store.release(key)
+            self._mine.clear()
 
     def _keep(self, rec: dict, reused: bool):
         if rec["key"] not in self.records:
             self.records[rec["key"]] = rec
-            self.order.append(rec["key"])
             self.reused += reused
             self.computed += not reused
 

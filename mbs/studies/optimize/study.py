@@ -54,9 +54,9 @@ import fnmatch
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from gearbox_base.files import parse_toml, read_text_file
+from gearbox_base.files import existing_file, parse_toml, read_text_file
 
-from ...model.options import integer_at_least, known_tables, settings_table
+from ...model.options import integer_at_least, known_tables, seed_value, settings_table
 from gearbox_base.units import ConfigError, to_si
 from ...analyses.campbell import ORDERS
 from ...model.config import Case, from_dict
@@ -250,8 +250,7 @@ def _references(refs, base_dir: Path) -> tuple:
     out = []
     for r in refs:
         p = Path(r) if Path(r).is_absolute() else base_dir / r
-        if not p.is_file():
-            raise ConfigError(f"optimize.reference: file {str(p)!r} does not exist")
+        existing_file(p, "optimize.reference", "a sweep TOML")
         out.append(str(p))
     return tuple(out)
 
@@ -261,7 +260,7 @@ def study_from_dict(table: dict, base_dir: Path = Path("."), source_text: str = 
     opt = settings_table(table.get("optimize", {}), "optimize", _KEYS)
     population = integer_at_least(opt.get("population", 16), "optimize.population", 2)
     generations = integer_at_least(opt.get("generations", 6), "optimize.generations", 1)
-    seed = integer_at_least(opt.get("seed", 1), "optimize.seed", 0)
+    seed = seed_value(opt.get("seed", 1), "optimize.seed", bits=32)      # pymoo seeds numpy's legacy generator
     report = integer_at_least(opt.get("report", 3), "optimize.report", 0)
     solver = opt.get("solver", "fourier")
     if solver not in SOLVERS:
