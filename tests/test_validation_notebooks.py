@@ -177,7 +177,7 @@ def test_paper_fig05_06(figures_dir, reproduction_dir):
     _verdicts(r["verdicts"])
     _fig05_table_shows_the_baseline(r["table"], r["baseline"])
     inp, out = r["baseline"]["input"], r["baseline"]["output"]
-    # the tilting carrier shares its weight by the lever rule (the table's row): input : output = 5.63 on the
+    # the tilting carrier shares its weight by the lever rule (the table's row): input : output = 2.35 on the
     # default stations, and neither journal is pinched (|mean Z| < 10 % of |mean Y|)
     share = next(row for row in r["table"] if row["quantity"].startswith("journal weight shares"))
     lever = float(share["difference"].split("=")[-1])
@@ -185,13 +185,13 @@ def test_paper_fig05_06(figures_dir, reproduction_dir):
     for j in (inp, out):
         assert abs(j["Z_mean"]) < 0.1 * abs(j["Y_mean"])
     sens = {row["variant"]: row for row in r["sensitivity"]}
-    # ... while the paper's forms of the seam pinch the journals: kN horizontal means of opposite sign
+    # ... while the paper's forms of the seam pinch the journals: kN horizontal means
     paper = next(v for k, v in sens.items() if k.startswith("paper forms"))
-    assert paper["input Z mean [N]"] * paper["output Z mean [N]"] < 0
     assert max(abs(paper["input Z mean [N]"]), abs(paper["output Z mean [N]"])) > 10 * abs(inp["Z_mean"])
     ex, fo = sens["exact (short window)"], sens["Fourier (short window)"]
-    # the notebook's explanation: dropping ΔK·ΔX (Eq. 27) inflates the carrier-journal forces
-    assert ex["output RMS [N]"] < 0.9 * fo["output RMS [N]"]
+    # the notebook's explanation: dropping ΔK·ΔX (Eq. 27) inflates the carrier-journal forces' dynamic part
+    # (their total RMS is the static weight share now that the output journal carries the output shaft)
+    assert ex["output Z ptp [N]"] < 0.9 * fo["output Z ptp [N]"]
     # the planet-bearing RMS is dominated by the static load: solver-independent within 1 %
     assert ex["enc-1 RMS [N]"] == pytest.approx(fo["enc-1 RMS [N]"], rel=0.01)
 

@@ -109,7 +109,12 @@ def metrics(r):
 m0 = metrics(res)
 o, p1, i0 = m0["output"], m0["planet_enc_1"], m0["input"]
 st = {k: v for k, v, *_ in system.train.derivations if k.startswith("station.")}
-lever = (st["station.output_journal"] - st["station.carrier"]) / (st["station.carrier"] - st["station.input_journal"])
+# what the journals carry: the carrier body (its output shaft and the floating members it carries included)
+# and, through the pins, the differential planets and the sun they hold; the lever rule about its centre
+tr = system.train
+held = [tr.body("c"), tr.body("s1")] + [tr.body(p) for p in tr.stages["differential"]["planets"]]
+x_w = sum(b.weight_mass * b.station for b in held) / sum(b.weight_mass for b in held)
+lever = (st["station.output_journal"] - x_w) / (x_w - st["station.input_journal"])
 rows = [
     {"quantity": "output Z range [N]", "paper": "−2300 … 2440", "ours": f"{o['Z_min']:.0f} … {o['Z_max']:.0f}",
      "difference": f"ptp {o['Z_ptp']:.0f} vs 4740 ({o['Z_ptp'] / 4740 - 1:+.0%}); input journal ptp {i0['Z_ptp']:.0f}",
@@ -122,7 +127,7 @@ rows = [
      "assumption": "as above; the static weight share (carrier + planets + s1) sets the Y mean"},
     {"quantity": "journal weight shares input : output", "paper": "— (equal with Eq. 5)",
      "ours": f"{i0['Y_mean']:.0f} N : {o['Y_mean']:.0f} N = {i0['Y_mean'] / o['Y_mean']:.2f}",
-     "difference": f"lever rule (x_out − x_c)/(x_c − x_in) = {lever:.2f}",
+     "difference": f"lever rule about the carried weight's centre (x_out − x_w)/(x_w − x_in) = {lever:.2f}",
      "assumption": "axial stations from the case geometry (gearbox info: station.*)"},
     {"quantity": "output: Z amplitude > Y", "paper": "yes", "ours": "yes" if o["Z_ptp"] > o["Y_ptp"] else "no",
      "difference": f"Z/Y ptp = {o['Z_ptp'] / o['Y_ptp']:.2f} (paper 1.22)",
@@ -192,12 +197,13 @@ show_table(sens)
 # **Reading the tables.**  The paper publishes no journal-bearing geometry, clearance, oil, masses or
 # errors, so the output-shaft force range is an order-of-magnitude comparison.  In this model the
 # carrier tilts on its two journals, so they share its loads by the lever rule about its mass centre
-# (on the differential planets, next to the input journal): the output journal carries ~15 % of the
-# weight and a small dynamic force, the input journal the rest (its range is the paper's order).  The
+# (on the differential planets, next to the input journal) and the output shaft's halfway along: the output
+# journal carries ~30 % of the weight and a small dynamic force, the input journal the rest (its range is the
+# paper's order).  The
 # paper's Eq. 5 gives one (H, V) to both journals, which then share every load by their film
 # stiffnesses (row "carrier_tilt = false"); with all four paper forms of the seam (row "paper forms",
 # what this program computed before) the shell's static motion against the grounded supports and the
-# untilting carrier pinch the journals: horizontal means of kN, opposite in sign.  The exact solver row
+# untilting carrier pinch the journals: horizontal means of kN.  The exact solver row
 # shows how much of the journal forces comes from dropping ΔK·ΔX (Eq. 27).  The planet-bearing RMS is
 # dominated by the static load and hardly moves.
 
